@@ -1,0 +1,61 @@
+//! Characters, motion clips and kinematics for deepmimic-rs: formats, skeleton, sampling,
+//! forward kinematics, BVH import and retargeting.
+//!
+//! # What this crate does
+//! - Reads and writes characters in our TOML format ([`character_toml`]) and reads DeepMimic's
+//!   character + PD-controller JSON ([`deepmimic`]) into one in-memory [`Character`].
+//! - Reads, validates and writes DeepMimic motion clips, and samples them at any time exactly
+//!   as DeepMimic does ([`MotionClip`]), with filtered reference velocities ([`velocity`]).
+//! - Forward kinematics of poses and velocities ([`Kinematics`]), mirroring ([`mirror`]).
+//! - Parses BVH ([`bvh`]) and retargets BVH takes onto a character ([`retarget`]), with a quality
+//!   report, and inspects clips ([`inspect`]).
+//!
+//! # What this crate does not do
+//! No physics, no learning, no rendering: it depends on glam, serde and thiserror only.
+//!
+//! # Conventions
+//! Metres, kilograms, seconds, radians. y is up, characters face +x, +z is their right.
+//! Quaternions are glam's; DeepMimic's w-first order is converted only in [`deepmimic`].
+
+pub mod bvh;
+pub mod character;
+pub mod character_toml;
+pub mod clip;
+pub mod deepmimic;
+pub mod error;
+pub mod inspect;
+pub mod kinematics;
+pub mod math;
+pub mod mirror;
+pub mod pose;
+pub mod retarget;
+pub mod velocity;
+
+pub use character::{Body, Character, Joint, JointKind, Shape};
+pub use clip::{LoopMode, MotionClip};
+pub use error::{Error, Result};
+pub use kinematics::Kinematics;
+pub use math::Transform;
+pub use pose::{JointCoord, JointRate, Pose, PoseVel};
+
+/// Loads a character from a `.toml` file (our format) or a DeepMimic `.txt`/`.json` character
+/// file together with its PD-controller file.
+pub fn load_character_file(
+    path: &std::path::Path,
+    controller: Option<&std::path::Path>,
+) -> Result<Character> {
+    match (path.extension().and_then(|e| e.to_str()), controller) {
+        (Some("toml"), None) => character_toml::load(path),
+        (Some("toml"), Some(_)) => Err(Error::invalid(
+            path.display().to_string(),
+            "controller",
+            "TOML characters carry their own PD gains; give no controller file",
+        )),
+        (_, Some(ctrl)) => deepmimic::load_character(path, ctrl),
+        (_, None) => Err(Error::invalid(
+            path.display().to_string(),
+            "controller",
+            "a DeepMimic character file needs its PD-controller file too",
+        )),
+    }
+}
