@@ -236,6 +236,17 @@ impl MotionClip {
     pub fn sample_pose_into(&self, t_secs: f64, out: &mut Pose) {
         let (cycles, i, alpha) = self.locate(t_secs);
         let (a, b) = (&self.frames[i], &self.frames[i + 1]);
+        // Keyframes come back exactly (slerp at 0 or 1 is only exact to rounding).
+        let exact = match alpha {
+            0.0 => Some(a),
+            1.0 => Some(b),
+            _ => None,
+        };
+        if let Some(frame) = exact {
+            out.clone_from(frame);
+            out.root_pos_m += self.cycle_delta_m() * cycles as f32;
+            return;
+        }
         out.root_pos_m = a.root_pos_m.lerp(b.root_pos_m, alpha) + self.cycle_delta_m() * cycles as f32;
         out.root_rot = a.root_rot.slerp(b.root_rot, alpha);
         out.joints.clear();

@@ -1,1 +1,264 @@
-//! inspect
+//! Measurements of a clip on its character: loop closure, foot contact and penetration, joint
+//! speeds. Used by `trainer inspect-motion` and by the retarget quality report.
+
+use std::fmt;
+
+use glam::Vec3;
+
+use crate::character::Character;
+use crate::clip::{LoopMode, MotionClip};
+use crate::kinematics::Kinematics;
+use crate::math::quat_angle;
+use crate::pose::{JointCoord, JointRate};
+
+/// A foot counts as in contact when its lowest point is below this height (m) …
+pub const CONTACT_HEIGHT_M: f32 = 0.05;
+/// … and its body centre moves slower than this (m/s).
+pub const CONTACT_SPEED_M_PER_S: f32 = 1.0;
+/// A clip whose last-to-first pose jump exceeds this on any joint (rad) is not a complete cycle.
+pub const CYCLE_POSE_JUMP_RAD: f32 = 0.35;
+/// … or whose root height jumps by more than this (m).
+pub const CYCLE_ROOT_HEIGHT_JUMP_M: f32 = 0.05;
+
+/// How well the end of a clip joins its start.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoopClosure {
+    /// Mean over actuated joints of the rotation from the last frame to the first (rad).
+    pub pose_jump_mean_rad: f32,
+    /// Largest such rotation (rad) and its joint.
+    pub pose_jump_max_rad: f32,
+    /// Joint with the largest jump.
+    pub pose_jump_max_joint: String,
+    /// Root rotation jump (rad).
+    pub root_rot_jump_rad: f32,
+    /// |root height last − first| (m).
+    pub root_height_jump_m: f32,
+    /// Mean over actuated joints of |ω_last − ω_first| (rad/s).
+    pub vel_jump_mean_rad_per_s: f32,
+    /// |root linear velocity last − first| (m/s).
+    pub root_vel_jump_m_per_s: f32,
+}
+
+impl LoopClosure {
+    /// Whether the clip closes into a complete cycle (see the thresholds above).
+    pub fn is_complete_cycle(&self) -> bool {
+        self.pose_jump_max_rad <= CYCLE_POSE_JUMP_RAD
+            && self.root_rot_jump_rad <= CYCLE_POSE_JUMP_RAD
+            && self.root_height_jump_m <= CYCLE_ROOT_HEIGHT_JUMP_M
+    }
+}
+
+/// Measures the jump from the last frame to the first.
+pub fn loop_closure(character: &Character, clip: &MotionClip) -> LoopClosure {
+    let frames = clip.frames();
+    let (a, b) = (&frames[frames.len() - 1], &frames[0]);
+    let vels = clip.frame_vels();
+    let (va, vb) = (&vels[vels.len() - 1], &vels[0]);
+    let mut jumps = Vec::new();
+    let mut vjumps = Vec::new();
+    let mut best = (0.0_f32, String::new());
+    for (j, joint) in character.joints.iter().enumerate() {
+        let jump = match (a.joints[j], b.joints[j]) {
+            (JointCoord::Rotation(x), JointCoord::Rotation(y)) => quat_angle(x.conjugate() * y),
+            (JointCoord::Angle(x), JointCoord::Angle(y)) => (y - x).abs(),
+            _ => continue,
+        };
+        if jump > best.0 {
+            best = (jump, joint.name.clone());
+        }
+        jumps.push(jump);
+        let dv = match (va.joints[j], vb.joints[j]) {
+            (JointRate::Angular(x), JointRate::Angular(y)) => (y - x).length(),
+            (JointRate::Angle(x), JointRate::Angle(y)) => (y - x).abs(),
+            _ => 0.0,
+        };
+        vjumps.push(dv);
+    }
+    let mean = |v: &[f32]| if v.is_empty() { 0.0 } else { v.iter().sum::<f32>() / v.len() as f32 };
+    LoopClosure {
+        pose_jump_mean_rad: mean(&jumps),
+        pose_jump_max_rad: best.0,
+        pose_jump_max_joint: best.1,
+        root_rot_jump_rad: quat_angle(a.root_rot.conjugate() * b.root_rot),
+        root_height_jump_m: (a.root_pos_m.y - b.root_pos_m.y).abs(),
+        vel_jump_mean_rad_per_s: mean(&vjumps),
+        root_vel_jump_m_per_s: (va.root_lin_m_per_s - vb.root_lin_m_per_s).length(),
+    }
+}
+
+/// Ground contact of one foot over a clip.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FootStats {
+    /// Joint name.
+    pub joint: String,
+    /// Lowest point over the clip (m; negative = below the ground).
+    pub lowest_m: f32,
+    /// Mean height of the lowest point while in contact (m), if it ever is.
+    pub contact_height_mean_m: Option<f32>,
+    /// Fraction of frames in contact.
+    pub contact_fraction: f32,
+}
+
+/// Per-foot contact statistics and the deepest ground penetration of any body (m, ≥ 0).
+pub fn ground_stats(character: &Character, clip: &MotionClip) -> (Vec<FootStats>, f32) {
+    let feet = character.foot_joints();
+    let mut k = Kinematics::new(character);
+    let mut lowest = vec![f32::INFINITY; feet.len()];
+    let mut contact_sum = vec![0.0_f32; feet.len()];
+    let mut contact_n = vec![0_usize; feet.len()];
+    let mut penetration = 0.0_f32;
+    for (pose, vel) in clip.frames().iter().zip(clip.frame_vels()) {
+        k.compute_with_vel(character, pose, vel);
+        for (b, body) in character.bodies.iter().enumerate() {
+            penetration = penetration.max(-body.shape.lowest_y(&k.world_from_body[b]));
+        }
+        for (i, &f) in feet.iter().enumerate() {
+            let y = character.bodies[f].shape.lowest_y(&k.world_from_body[f]);
+            lowest[i] = lowest[i].min(y);
+            if y < CONTACT_HEIGHT_M && k.body_lin_vel_m_per_s[f].length() < CONTACT_SPEED_M_PER_S {
+                contact_sum[i] += y;
+                contact_n[i] += 1;
+            }
+        }
+    }
+    let n = clip.num_frames() as f32;
+    let stats = feet
+        .iter()
+        .enumerate()
+        .map(|(i, &f)| FootStats {
+            joint: character.joints[f].name.clone(),
+            lowest_m: lowest[i],
+            contact_height_mean_m: (contact_n[i] > 0).then(|| contact_sum[i] / contact_n[i] as f32),
+            contact_fraction: contact_n[i] as f32 / n,
+        })
+        .collect();
+    (stats, penetration)
+}
+
+/// Everything `trainer inspect-motion` prints.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClipReport {
+    /// Duration (s).
+    pub duration_secs: f64,
+    /// Number of frames.
+    pub num_frames: usize,
+    /// Frame rate of the first frame (Hz).
+    pub frame_rate_hz: f64,
+    /// Loop mode.
+    pub loop_mode: LoopMode,
+    /// Root displacement per cycle (m).
+    pub root_delta_m: Vec3,
+    /// Loop closure.
+    pub loop_closure: LoopClosure,
+    /// Feet.
+    pub feet: Vec<FootStats>,
+    /// Deepest penetration of any body (m).
+    pub penetration_m: f32,
+    /// The fastest joints: (name, peak angular speed rad/s), fastest first.
+    pub joint_speeds: Vec<(String, f32)>,
+}
+
+/// Inspects a clip.
+pub fn inspect(character: &Character, clip: &MotionClip) -> ClipReport {
+    let (feet, penetration_m) = ground_stats(character, clip);
+    let mut speeds: Vec<(String, f32)> = character
+        .joints
+        .iter()
+        .enumerate()
+        .filter(|(j, _)| !matches!(clip.frame_vels()[0].joints[*j], JointRate::None))
+        .map(|(j, joint)| {
+            let peak = clip
+                .frame_vels()
+                .iter()
+                .map(|v| v.joints[j].local_ang_vel().length())
+                .fold(0.0_f32, f32::max);
+            (joint.name.clone(), peak)
+        })
+        .collect();
+    speeds.sort_by(|a, b| b.1.total_cmp(&a.1));
+    ClipReport {
+        duration_secs: clip.duration_secs(),
+        num_frames: clip.num_frames(),
+        frame_rate_hz: 1.0 / clip.frame_dt_secs()[0],
+        loop_mode: clip.loop_mode(),
+        root_delta_m: clip.cycle_delta_m(),
+        loop_closure: loop_closure(character, clip),
+        feet,
+        penetration_m,
+        joint_speeds: speeds,
+    }
+}
+
+impl fmt::Display for LoopClosure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "  pose jump     mean {:.1} deg, max {:.1} deg ({}), root rotation {:.1} deg, root height {:.3} m",
+            self.pose_jump_mean_rad.to_degrees(),
+            self.pose_jump_max_rad.to_degrees(),
+            self.pose_jump_max_joint,
+            self.root_rot_jump_rad.to_degrees(),
+            self.root_height_jump_m
+        )?;
+        writeln!(
+            f,
+            "  velocity jump mean {:.2} rad/s over joints, root {:.2} m/s",
+            self.vel_jump_mean_rad_per_s, self.root_vel_jump_m_per_s
+        )
+    }
+}
+
+/// Writes the foot lines shared by the clip and retarget reports.
+pub(crate) fn fmt_feet(f: &mut fmt::Formatter<'_>, feet: &[FootStats], penetration_m: f32) -> fmt::Result {
+    for foot in feet {
+        let contact = foot
+            .contact_height_mean_m
+            .map_or_else(|| "never in contact".to_owned(), |h| format!("{:.3} m mean height in contact", h));
+        writeln!(
+            f,
+            "  {:<14} lowest {:+.3} m, {contact}, in contact {:.0}% of frames",
+            foot.joint,
+            foot.lowest_m,
+            foot.contact_fraction * 100.0
+        )?;
+    }
+    writeln!(f, "  ground penetration (deepest body) {:.3} m", penetration_m)
+}
+
+impl fmt::Display for ClipReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "duration      {:.4} s ({} frames at {:.1} Hz)", self.duration_secs, self.num_frames, self.frame_rate_hz)?;
+        writeln!(f, "loop          {}", self.loop_mode.as_str())?;
+        let d = self.root_delta_m;
+        writeln!(
+            f,
+            "root delta    ({:+.3}, {:+.3}, {:+.3}) m per cycle ({:.2} m/s)",
+            d.x,
+            d.y,
+            d.z,
+            Vec3::new(d.x, 0.0, d.z).length() / self.duration_secs as f32
+        )?;
+        writeln!(f, "loop closure (last frame -> first frame)")?;
+        write!(f, "{}", self.loop_closure)?;
+        if !self.loop_closure.is_complete_cycle() {
+            writeln!(
+                f,
+                "  WARNING: the clip is not a complete cycle (jumps above {:.0} deg or {:.2} m); {}",
+                CYCLE_POSE_JUMP_RAD.to_degrees(),
+                CYCLE_ROOT_HEIGHT_JUMP_M,
+                if self.loop_mode == LoopMode::Wrap {
+                    "wrapping it will show a visible jump every cycle"
+                } else {
+                    "it should not be played with Loop \"wrap\""
+                }
+            )?;
+        }
+        writeln!(f, "feet")?;
+        fmt_feet(f, &self.feet, self.penetration_m)?;
+        writeln!(f, "fastest joints (peak angular speed)")?;
+        for (name, s) in self.joint_speeds.iter().take(5) {
+            writeln!(f, "  {name:<14} {s:.2} rad/s")?;
+        }
+        Ok(())
+    }
+}

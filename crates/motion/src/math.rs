@@ -142,6 +142,11 @@ pub fn wrap_angle(a: f32) -> f32 {
     r
 }
 
+/// Angle (rad) between two directions, robust near 0 and π (atan2 of |a × b| and a · b).
+pub fn angle_between(a: Vec3, b: Vec3) -> f32 {
+    a.cross(b).length().atan2(a.dot(b))
+}
+
 /// The shortest rotation taking direction `from` to direction `to` (both non-zero).
 pub fn rotation_between(from: Vec3, to: Vec3) -> Quat {
     match (from.try_normalize(), to.try_normalize()) {

@@ -1,1 +1,300 @@
-//! retarget
+//! Retargeting a BVH take onto a character.
+//!
+//! 1. Axes and units: the BVH's up axis (y by default) and its rest-pose hips (left minus
+//!    right = the character's left) define the one rotation `C` from BVH axes to ours (x
+//!    forward, y up, z right). Lengths are scaled by character leg length / BVH leg length
+//!    (hip → knee → ankle), which also converts the file's units to metres.
+//! 2. Rest-pose alignment: for each mapped joint a constant rotation `R_j` takes the
+//!    character's rest bone direction(s) onto the BVH's rest bone direction(s) (so a T-pose
+//!    take drives a character whose arms hang down). Per frame the character joint's world
+//!    rotation is `C · W_b(t) · C⁻¹ · R_j`, and local rotations follow from the achieved parent
+//!    rotations; revolute joints keep only the twist about their hinge axis.
+//! 3. Grounding: the whole take is shifted vertically so the feet's lowest point touches the
+//!    ground, and (by default) turned and moved so that it starts at x = z = 0 facing +x.
+//! 4. The frames are resampled to the requested frame rate and written as a DeepMimic clip.
+
+mod map;
+mod quality;
+
+pub use map::JointMap;
+pub use quality::{JointError, RetargetReport};
+
+use glam::{Quat, Vec3};
+
+use crate::bvh::Bvh;
+use crate::character::{Character, JointKind};
+use crate::clip::{LoopMode, MotionClip};
+use crate::error::{Error, Result};
+use crate::kinematics::Kinematics;
+use crate::math::{heading_rad, rotation_between, rotation_between_frames, twist_angle};
+use crate::pose::{JointCoord, Pose};
+
+/// The BVH's up axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum UpAxis {
+    /// +y up (most BVH files, including CMU and Mixamo exports).
+    Y,
+    /// +z up.
+    Z,
+}
+
+/// Settings of a retarget.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RetargetOptions {
+    /// Start of the BVH excerpt (s).
+    pub start_secs: f64,
+    /// End of the excerpt (s); `None` = the end of the take.
+    pub end_secs: Option<f64>,
+    /// Output frame rate (Hz).
+    pub fps: f64,
+    /// The BVH's up axis.
+    pub up: UpAxis,
+    /// Turn and move the take so it starts at x = z = 0 facing +x (as DeepMimic's clips).
+    pub align_start: bool,
+    /// Loop mode written to the clip.
+    pub loop_mode: LoopMode,
+}
+
+impl Default for RetargetOptions {
+    fn default() -> Self {
+        Self {
+            start_secs: 0.0,
+            end_secs: None,
+            fps: 30.0,
+            up: UpAxis::Y,
+            align_start: true,
+            loop_mode: LoopMode::Clamp,
+        }
+    }
+}
+
+/// The retargeted clip and its quality report.
+#[derive(Clone, Debug)]
+pub struct Retargeted {
+    /// The clip at the requested frame rate.
+    pub clip: MotionClip,
+    /// Measured quality.
+    pub report: RetargetReport,
+}
+
+/// One mapped joint's rest alignment and the bone used to measure its error.
+struct Bone {
+    joint: usize,
+    bvh: usize,
+    /// R_j: character rest bone frame → BVH rest bone frame (our axes).
+    rest_align: Quat,
+    /// Bone direction in the character joint's frame (rest), and the BVH bone direction in the
+    /// BVH joint's frame (our axes) — compared per frame for the quality report.
+    char_dir: Vec3,
+    bvh_dir: Vec3,
+}
+
+/// The character-side bone directions of joint `j`: (primary, secondary) in the rest pose.
+fn char_bone(character: &Character, map: &JointMap, children: &[Vec<usize>], j: usize) -> (Vec3, Option<Vec3>) {
+    let mapped: Vec<usize> = children[j].iter().copied().filter(|&c| map.bvh_joint(c).is_some()).collect();
+    match mapped.as_slice() {
+        [] => (character.bodies[j].offset_m, None),
+        [c] => (character.joints[*c].offset_m, None),
+        [c, d] => (character.joints[*c].offset_m, Some(character.joints[*d].offset_m)),
+        [c, d, e, ..] => (
+            character.joints[*c].offset_m,
+            Some(character.joints[*d].offset_m - character.joints[*e].offset_m),
+        ),
+    }
+}
+
+/// The BVH-side counterpart of [`char_bone`], in our axes (`conv` = C).
+fn bvh_bone(
+    bvh: &Bvh,
+    map: &JointMap,
+    character: &Character,
+    children: &[Vec<usize>],
+    rest: &[Vec3],
+    conv: Quat,
+    j: usize,
+) -> (Vec3, Option<Vec3>) {
+    let b = map.bvh_joint(j).unwrap_or(0);
+    let mapped: Vec<usize> = children[j].iter().filter_map(|&c| map.bvh_joint(c)).collect();
+    let to = |target: usize| conv * (rest[target] - rest[b]);
+    match mapped.as_slice() {
+        [] => {
+            // A leaf of the character: its first BVH child joint, else its End Site.
+            let child = bvh.joints.iter().position(|x| x.parent == Some(b));
+            let dir = match (child, bvh.joints[b].end_site) {
+                (Some(c), _) => to(c),
+                (None, Some(e)) => conv * e,
+                (None, None) => conv * character.bodies[j].offset_m,
+            };
+            (dir, None)
+        }
+        [c] => (to(*c), None),
+        [c, d] => (to(*c), Some(to(*d))),
+        [c, d, e, ..] => (to(*c), Some(to(*d) - to(*e))),
+    }
+}
+
+fn leg_length(chain: [Vec3; 3]) -> f32 {
+    (chain[1] - chain[0]).length() + (chain[2] - chain[1]).length()
+}
+
+/// Retargets `bvh` onto `character` with `map`.
+pub fn retarget(character: &Character, bvh: &Bvh, map: &JointMap, opts: &RetargetOptions) -> Result<Retargeted> {
+    let src = "retarget";
+    if !(opts.fps > 0.0 && opts.fps.is_finite()) {
+        return Err(Error::invalid(src, "fps", format!("expected a positive frame rate, found {}", opts.fps)));
+    }
+    let idx = |name: &str| {
+        character.joint_index(name).ok_or_else(|| {
+            Error::invalid(src, "character", format!("retargeting needs a joint named '{name}'"))
+        })
+    };
+    let legs = ["hip", "knee", "ankle"];
+    let side = |s: &str| -> Result<[usize; 3]> {
+        Ok([idx(&format!("{s}_{}", legs[0]))?, idx(&format!("{s}_{}", legs[1]))?, idx(&format!("{s}_{}", legs[2]))?])
+    };
+    let (right, left) = (side("right")?, side("left")?);
+    let bj = |j: usize| map.bvh_joint(j).unwrap_or(0);
+
+    // Axes: up from the option, left from the rest-pose hips, forward = left × up.
+    let rest = bvh.rest_positions();
+    let up = match opts.up {
+        UpAxis::Y => Vec3::Y,
+        UpAxis::Z => Vec3::Z,
+    };
+    let left_dir = rest[bj(left[0])] - rest[bj(right[0])];
+    let left_dir = (left_dir - up * left_dir.dot(up))
+        .try_normalize()
+        .ok_or_else(|| Error::invalid(src, "BVH rest pose", "the left and right hips coincide; cannot tell the facing direction"))?;
+    let forward = left_dir.cross(up);
+    let conv = rotation_between_frames(up, forward, Vec3::Y, Vec3::X);
+
+    // Units: leg length ratio.
+    let chain = |ids: [usize; 3]| ids.map(|j| rest[bj(j)]);
+    let bvh_leg = 0.5 * (leg_length(chain(right)) + leg_length(chain(left)));
+    let char_chain = |ids: [usize; 3]| {
+        let mut k = Kinematics::new(character);
+        k.compute(character, &Pose::rest(character));
+        ids.map(|j| k.world_from_joint[j].translation)
+    };
+    let char_leg = 0.5 * (leg_length(char_chain(right)) + leg_length(char_chain(left)));
+    if !(bvh_leg > 0.0) {
+        return Err(Error::invalid(src, "BVH rest pose", "the BVH legs have zero length"));
+    }
+    let scale = char_leg / bvh_leg;
+
+    // Rest alignment per mapped joint.
+    let children = character.children();
+    let bones: Vec<Bone> = map
+        .pairs
+        .iter()
+        .map(|&(j, b)| {
+            let (cp, cs) = char_bone(character, map, &children, j);
+            let (bp, bs) = bvh_bone(bvh, map, character, &children, &rest, conv, j);
+            let rest_align = match (cs, bs) {
+                (Some(cs), Some(bs)) => rotation_between_frames(cp, cs, bp, bs),
+                _ => rotation_between(cp, bp),
+            };
+            Bone { joint: j, bvh: b, rest_align, char_dir: cp, bvh_dir: bp }
+        })
+        .collect();
+
+    // Frame range.
+    let n_bvh = bvh.frames.len();
+    let first = ((opts.start_secs / bvh.frame_time_secs).round().max(0.0) as usize).min(n_bvh - 1);
+    let last = opts
+        .end_secs
+        .map_or(n_bvh - 1, |e| ((e / bvh.frame_time_secs).round().max(0.0) as usize).min(n_bvh - 1));
+    if last <= first {
+        return Err(Error::invalid(src, "--start/--end", format!("the excerpt has fewer than 2 frames (frames {first}..={last} of {n_bvh})")));
+    }
+
+    // Per-frame conversion.
+    let mut world = Vec::new();
+    let mut poses = Vec::with_capacity(last - first + 1);
+    let mut achieved = vec![Quat::IDENTITY; character.num_joints()];
+    let mut bone_err: Vec<Vec<f32>> = vec![Vec::new(); bones.len()];
+    for f in first..=last {
+        bvh.world_transforms(f, &mut world);
+        let mut pose = Pose::rest(character);
+        let root_world = world[bj(0)];
+        pose.root_pos_m = conv * root_world.translation * scale;
+        for (j, joint) in character.joints.iter().enumerate() {
+            let desired = bones
+                .iter()
+                .find(|b| b.joint == j)
+                .map(|b| conv * world[b.bvh].rotation * conv.conjugate() * b.rest_align);
+            match joint.parent {
+                None => {
+                    let q = desired.unwrap_or(Quat::IDENTITY);
+                    pose.root_rot = q;
+                    achieved[j] = q;
+                }
+                Some(p) => {
+                    let parent = achieved[p];
+                    let local = desired.map_or(Quat::IDENTITY, |d| parent.conjugate() * d);
+                    let coord = match joint.kind {
+                        JointKind::Spherical => JointCoord::Rotation(local),
+                        JointKind::Revolute => JointCoord::Angle(twist_angle(local, Vec3::Z)),
+                        JointKind::Fixed | JointKind::Free => JointCoord::None,
+                    };
+                    achieved[j] = parent * coord.local_rot();
+                    pose.joints[j] = coord;
+                }
+            }
+        }
+        for (b, errs) in bones.iter().zip(&mut bone_err) {
+            let char_dir = achieved[b.joint] * b.char_dir;
+            let bvh_dir = conv * world[b.bvh].rotation * conv.conjugate() * b.bvh_dir;
+            errs.push(crate::math::angle_between(char_dir, bvh_dir).to_degrees());
+        }
+        poses.push(pose);
+    }
+
+    // Start alignment (heading and x, z) and grounding.
+    if opts.align_start {
+        let heading = heading_rad(poses[0].root_rot);
+        let turn = Quat::from_rotation_y(-heading);
+        let origin = Vec3::new(poses[0].root_pos_m.x, 0.0, poses[0].root_pos_m.z);
+        for p in &mut poses {
+            p.root_pos_m = turn * (p.root_pos_m - origin);
+            p.root_rot = turn * p.root_rot;
+        }
+    }
+    let feet = character.foot_joints();
+    let mut k = Kinematics::new(character);
+    let lowest = poses
+        .iter()
+        .map(|p| {
+            k.compute(character, p);
+            k.lowest_y(character, feet.iter().copied())
+        })
+        .fold(f32::INFINITY, f32::min);
+    for p in &mut poses {
+        p.root_pos_m.y -= lowest;
+    }
+
+    // Resample.
+    let dt_bvh = vec![bvh.frame_time_secs; poses.len()];
+    let dense = MotionClip::new(src, LoopMode::Clamp, poses, dt_bvh, 0.0)?;
+    let dur = dense.duration_secs();
+    let dt_out = 1.0 / opts.fps;
+    let n_out = ((dur / dt_out).floor() as usize + 1).max(2);
+    let frames: Vec<Pose> = (0..n_out).map(|i| dense.sample_pose((i as f64 * dt_out).min(dur))).collect();
+    let mut dts = vec![dt_out; n_out];
+    if let Some(d) = dts.last_mut() {
+        *d = 0.0;
+    }
+    let clip = MotionClip::new(src, opts.loop_mode, frames, dts, crate::clip::DEFAULT_VEL_FILTER_CUTOFF_HZ)?;
+    let joint_errors = bones
+        .iter()
+        .zip(&bone_err)
+        .map(|(b, e)| JointError {
+            joint: character.joints[b.joint].name.clone(),
+            bvh_joint: bvh.joints[b.bvh].name.clone(),
+            mean_deg: e.iter().sum::<f32>() / e.len().max(1) as f32,
+            max_deg: e.iter().copied().fold(0.0, f32::max),
+        })
+        .collect();
+    let report = RetargetReport::measure(character, &clip, joint_errors, scale, first, last);
+    Ok(Retargeted { clip, report })
+}

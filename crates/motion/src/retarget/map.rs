@@ -1,0 +1,151 @@
+//! The joint map of a retarget: which BVH joint drives which character joint.
+//!
+//! File format (TOML; character joint = BVH joint; unmapped character joints keep their parent's
+//! world rotation):
+//! ```toml
+//! [joints]
+//! root = "Hips"
+//! chest = "Chest2"
+//! right_hip = "RightHip"
+//! ```
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::Deserialize;
+
+use crate::bvh::Bvh;
+use crate::character::Character;
+use crate::error::{Error, Result, read_text};
+
+/// A BVH → character joint map.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointMap {
+    /// (character joint index, BVH joint index), in character joint order.
+    pub pairs: Vec<(usize, usize)>,
+    /// The naming scheme the map was guessed from, when it was guessed.
+    pub scheme: Option<&'static str>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MapFile {
+    joints: BTreeMap<String, String>,
+}
+
+impl JointMap {
+    /// The BVH joint mapped to character joint `j`.
+    pub fn bvh_joint(&self, j: usize) -> Option<usize> {
+        self.pairs.iter().find(|(c, _)| *c == j).map(|(_, b)| *b)
+    }
+
+    /// Reads a TOML joint map and resolves its names against the character and the BVH.
+    pub fn load(path: &Path, character: &Character, bvh: &Bvh) -> Result<Self> {
+        let text = read_text(path)?;
+        Self::parse(&text, &path.display().to_string(), character, bvh)
+    }
+
+    /// Parses a TOML joint map. `source` names the input in errors.
+    pub fn parse(text: &str, source: &str, character: &Character, bvh: &Bvh) -> Result<Self> {
+        let file: MapFile = toml::from_str(text).map_err(|e| Error::toml(source, text, &e))?;
+        let mut pairs = Vec::new();
+        for (char_name, bvh_name) in &file.joints {
+            let c = character.joint_index(char_name).ok_or_else(|| {
+                Error::invalid(source, format!("joints.{char_name}"), format!("the character has no joint '{char_name}'"))
+            })?;
+            let b = bvh.joint_index(bvh_name).ok_or_else(|| {
+                Error::invalid(source, format!("joints.{char_name}"), format!("the BVH has no joint '{bvh_name}'"))
+            })?;
+            pairs.push((c, b));
+        }
+        pairs.sort_unstable();
+        let map = Self { pairs, scheme: None };
+        map.check(source, character)?;
+        Ok(map)
+    }
+
+    /// Guesses the map from common naming schemes: CMU as converted in DeepMimic's
+    /// collection and plain `LeftHip/LeftKnee/LeftAnkle` names; Mixamo and the CMU BVH
+    /// conversions with `LeftUpLeg/LeftLeg/LeftFoot`, `LeftArm/LeftForeArm/LeftHand`.
+    /// Name matching ignores case, `_`, spaces and any `prefix:` (e.g. `mixamorig:`).
+    pub fn auto(character: &Character, bvh: &Bvh) -> Result<Self> {
+        let norm = |s: &str| -> String {
+            let s = s.rsplit(':').next().unwrap_or(s);
+            s.chars().filter(|c| c.is_alphanumeric()).flat_map(char::to_lowercase).collect()
+        };
+        let names: Vec<String> = bvh.joints.iter().map(|j| norm(&j.name)).collect();
+        let find = |cands: &[&str]| cands.iter().find_map(|c| names.iter().position(|n| n == c));
+        let has = |n: &str| names.iter().any(|x| x == n);
+        let upleg_style = has("leftupleg") || has("leftarm");
+        let mut pairs = Vec::new();
+        for (ci, joint) in character.joints.iter().enumerate() {
+            let (side, base) = if let Some(b) = joint.name.strip_prefix("right_") {
+                ("right", b)
+            } else if let Some(b) = joint.name.strip_prefix("left_") {
+                ("left", b)
+            } else {
+                ("", joint.name.as_str())
+            };
+            let s = |suffixes: &[&str]| -> Vec<String> {
+                let short = &side[..1.min(side.len())];
+                suffixes
+                    .iter()
+                    .flat_map(|x| [format!("{side}{x}"), format!("{short}{x}")])
+                    .collect()
+            };
+            let cands: Vec<String> = match base {
+                "root" => ["hips", "hip", "pelvis", "root"].map(String::from).to_vec(),
+                "chest" => ["spine2", "chest2", "spine1", "chest", "spine", "upperchest"].map(String::from).to_vec(),
+                "neck" => ["lowerneck", "neck", "neck1"].map(String::from).to_vec(),
+                "hip" => s(&["upleg", "thigh", "upperleg", "hip"]),
+                "knee" => s(&["leg", "knee", "shin", "lowerleg", "calf"]),
+                "ankle" => s(&["foot", "ankle"]),
+                "shoulder" if upleg_style => s(&["arm", "upperarm"]),
+                "shoulder" => s(&["shoulder", "upperarm", "arm"]),
+                "elbow" => s(&["forearm", "elbow", "lowerarm"]),
+                "wrist" => s(&["wrist", "hand"]),
+                _ => Vec::new(),
+            };
+            let cands: Vec<&str> = cands.iter().map(String::as_str).filter(|c| !c.is_empty()).collect();
+            if let Some(b) = find(&cands) {
+                pairs.push((ci, b));
+            }
+        }
+        let map = Self {
+            pairs,
+            scheme: Some(if upleg_style { "Mixamo / CMU (UpLeg, Arm)" } else { "plain / CMU (Hip, Knee, Ankle)" }),
+        };
+        map.check("--map auto", character)?;
+        Ok(map)
+    }
+
+    /// Requires the root and both legs (hip, knee, ankle) to be mapped and no BVH joint to be
+    /// used twice.
+    fn check(&self, source: &str, character: &Character) -> Result<()> {
+        for need in ["root", "right_hip", "right_knee", "right_ankle", "left_hip", "left_knee", "left_ankle"] {
+            if let Some(j) = character.joint_index(need) {
+                if self.bvh_joint(j).is_none() {
+                    return Err(Error::invalid(source, format!("joints.{need}"), format!("'{need}' must be mapped (the root and both legs are required for scaling and grounding)")));
+                }
+            }
+        }
+        if self.bvh_joint(0).is_none() {
+            return Err(Error::invalid(source, "joints", "the character's root must be mapped"));
+        }
+        let mut seen: Vec<usize> = self.pairs.iter().map(|p| p.1).collect();
+        seen.sort_unstable();
+        if seen.windows(2).any(|w| w[0] == w[1]) {
+            return Err(Error::invalid(source, "joints", "a BVH joint is mapped to two character joints"));
+        }
+        Ok(())
+    }
+
+    /// The map as TOML text (for printing and saving).
+    pub fn to_toml(&self, character: &Character, bvh: &Bvh) -> String {
+        let mut s = String::from("[joints]\n");
+        for &(c, b) in &self.pairs {
+            s.push_str(&format!("{} = \"{}\"\n", character.joints[c].name, bvh.joints[b].name));
+        }
+        s
+    }
+}
