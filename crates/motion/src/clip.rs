@@ -41,6 +41,7 @@ pub struct MotionClip {
     frame_dt_secs: Vec<f64>,
     vel_filter_cutoff_hz: f64,
     joint_lists: Option<(Vec<usize>, Vec<usize>)>,
+    cycle_sync: [Option<bool>; 3],
     frame_start_secs: Vec<f64>,
     frame_vels: Vec<PoseVel>,
 }
@@ -126,6 +127,7 @@ impl MotionClip {
             frame_dt_secs,
             vel_filter_cutoff_hz,
             joint_lists: None,
+            cycle_sync: [None; 3],
             frame_start_secs,
             frame_vels,
         })
@@ -135,6 +137,18 @@ impl MotionClip {
     pub fn with_joint_lists(mut self, lists: Option<(Vec<usize>, Vec<usize>)>) -> Self {
         self.joint_lists = lists;
         self
+    }
+
+    /// Attaches DeepMimic HEAD's optional `CycleSyncRootPos`, `CycleSyncRootRot` and
+    /// `CycleSyncRootHeight` flags (AMP clips; kept for writing, not used for imitation).
+    pub fn with_cycle_sync(mut self, flags: [Option<bool>; 3]) -> Self {
+        self.cycle_sync = flags;
+        self
+    }
+
+    /// The cycle-sync flags read from the file (position, rotation, height).
+    pub fn cycle_sync(&self) -> [Option<bool>; 3] {
+        self.cycle_sync
     }
 
     /// The `RightJoints`/`LeftJoints` lists read from the file, if any.
@@ -293,6 +307,7 @@ impl MotionClip {
             self.frame_dt_secs.clone(),
             self.vel_filter_cutoff_hz,
         )?
-        .with_joint_lists(self.joint_lists.clone()))
+        .with_joint_lists(self.joint_lists.clone())
+        .with_cycle_sync(self.cycle_sync))
     }
 }

@@ -15,9 +15,12 @@ use crate::pose::{JointCoord, JointRate};
 pub const CONTACT_HEIGHT_M: f32 = 0.05;
 /// … and its body centre moves slower than this (m/s).
 pub const CONTACT_SPEED_M_PER_S: f32 = 1.0;
-/// A clip whose last-to-first pose jump exceeds this on any joint (rad) is not a complete cycle.
-pub const CYCLE_POSE_JUMP_RAD: f32 = 0.35;
-/// … or whose root height jumps by more than this (m).
+/// A clip is not a complete cycle when some joint (or the root rotation) jumps from the last
+/// frame to the first by more than this many of its own largest frame-to-frame steps …
+pub const CYCLE_JUMP_STEPS: f32 = 8.0;
+/// … and by more than this angle (rad), so that nearly static joints do not count …
+pub const CYCLE_MIN_JUMP_RAD: f32 = 0.175;
+/// … or when the root height jumps by more than this (m).
 pub const CYCLE_ROOT_HEIGHT_JUMP_M: f32 = 0.05;
 
 /// How well the end of a clip joins its start.
@@ -33,6 +36,11 @@ pub struct LoopClosure {
     pub root_rot_jump_rad: f32,
     /// |root height last − first| (m).
     pub root_height_jump_m: f32,
+    /// Largest jump measured in that joint's own largest frame-to-frame step (the root rotation
+    /// counts as a joint here), among jumps above [`CYCLE_MIN_JUMP_RAD`]; 0 when there are none.
+    pub jump_in_steps: f32,
+    /// Joint of [`LoopClosure::jump_in_steps`].
+    pub jump_in_steps_joint: String,
     /// Mean over actuated joints of |ω_last − ω_first| (rad/s).
     pub vel_jump_mean_rad_per_s: f32,
     /// |root linear velocity last − first| (m/s).
@@ -42,9 +50,7 @@ pub struct LoopClosure {
 impl LoopClosure {
     /// Whether the clip closes into a complete cycle (see the thresholds above).
     pub fn is_complete_cycle(&self) -> bool {
-        self.pose_jump_max_rad <= CYCLE_POSE_JUMP_RAD
-            && self.root_rot_jump_rad <= CYCLE_POSE_JUMP_RAD
-            && self.root_height_jump_m <= CYCLE_ROOT_HEIGHT_JUMP_M
+        self.jump_in_steps <= CYCLE_JUMP_STEPS && self.root_height_jump_m <= CYCLE_ROOT_HEIGHT_JUMP_M
     }
 }
 
@@ -74,12 +80,37 @@ pub fn loop_closure(character: &Character, clip: &MotionClip) -> LoopClosure {
         };
         vjumps.push(dv);
     }
+    // The jump of each joint in units of its largest frame-to-frame step.
+    let step_angle = |x: &JointCoord, y: &JointCoord| match (*x, *y) {
+        (JointCoord::Rotation(p), JointCoord::Rotation(q)) => quat_angle(p.conjugate() * q),
+        (JointCoord::Angle(p), JointCoord::Angle(q)) => (q - p).abs(),
+        _ => 0.0,
+    };
+    let mut steps = (0.0_f32, String::new());
+    let root_step = frames.windows(2).map(|w| quat_angle(w[0].root_rot.conjugate() * w[1].root_rot)).fold(0.0, f32::max);
+    let root_jump = quat_angle(a.root_rot.conjugate() * b.root_rot);
+    if root_jump > CYCLE_MIN_JUMP_RAD {
+        steps = (root_jump / root_step.max(1e-3), "root".to_owned());
+    }
+    for (j, joint) in character.joints.iter().enumerate() {
+        let jump = step_angle(&a.joints[j], &b.joints[j]);
+        if jump <= CYCLE_MIN_JUMP_RAD {
+            continue;
+        }
+        let step = frames.windows(2).map(|w| step_angle(&w[0].joints[j], &w[1].joints[j])).fold(0.0, f32::max);
+        let ratio = jump / step.max(1e-3);
+        if ratio > steps.0 {
+            steps = (ratio, joint.name.clone());
+        }
+    }
     let mean = |v: &[f32]| if v.is_empty() { 0.0 } else { v.iter().sum::<f32>() / v.len() as f32 };
     LoopClosure {
         pose_jump_mean_rad: mean(&jumps),
         pose_jump_max_rad: best.0,
         pose_jump_max_joint: best.1,
-        root_rot_jump_rad: quat_angle(a.root_rot.conjugate() * b.root_rot),
+        root_rot_jump_rad: root_jump,
+        jump_in_steps: steps.0,
+        jump_in_steps_joint: steps.1,
         root_height_jump_m: (a.root_pos_m.y - b.root_pos_m.y).abs(),
         vel_jump_mean_rad_per_s: mean(&vjumps),
         root_vel_jump_m_per_s: (va.root_lin_m_per_s - vb.root_lin_m_per_s).length(),
@@ -200,6 +231,13 @@ impl fmt::Display for LoopClosure {
             self.root_rot_jump_rad.to_degrees(),
             self.root_height_jump_m
         )?;
+        if self.jump_in_steps > 0.0 {
+            writeln!(
+                f,
+                "  largest jump  {:.1}x the largest frame-to-frame step ({})",
+                self.jump_in_steps, self.jump_in_steps_joint
+            )?;
+        }
         writeln!(
             f,
             "  velocity jump mean {:.2} rad/s over joints, root {:.2} m/s",
@@ -241,17 +279,16 @@ impl fmt::Display for ClipReport {
         writeln!(f, "loop closure (last frame -> first frame)")?;
         write!(f, "{}", self.loop_closure)?;
         if !self.loop_closure.is_complete_cycle() {
-            writeln!(
-                f,
-                "  WARNING: the clip is not a complete cycle (jumps above {:.0} deg or {:.2} m); {}",
-                CYCLE_POSE_JUMP_RAD.to_degrees(),
-                CYCLE_ROOT_HEIGHT_JUMP_M,
-                if self.loop_mode == LoopMode::Wrap {
-                    "wrapping it will show a visible jump every cycle"
-                } else {
-                    "it should not be played with Loop \"wrap\""
-                }
-            )?;
+            let why = format!(
+                "the last frame does not join the first (a jump of more than {CYCLE_JUMP_STEPS} frame steps and {:.0} deg, or {:.2} m of root height)",
+                CYCLE_MIN_JUMP_RAD.to_degrees(),
+                CYCLE_ROOT_HEIGHT_JUMP_M
+            );
+            if self.loop_mode == LoopMode::Wrap {
+                writeln!(f, "  WARNING: not a complete cycle: {why}; with Loop \"wrap\" the reference jumps every cycle")?;
+            } else {
+                writeln!(f, "  note: not a cycle ({why}); fine for Loop \"none\", do not wrap it")?;
+            }
         }
         writeln!(f, "feet")?;
         fmt_feet(f, &self.feet, self.penetration_m)?;

@@ -27,6 +27,13 @@ struct ClipFile {
     right_joints: Option<Vec<usize>>,
     #[serde(rename = "LeftJoints", default)]
     left_joints: Option<Vec<usize>>,
+    /// AMP-era cycle-sync flags (DeepMimic HEAD); kept so that a written clip keeps them.
+    #[serde(rename = "CycleSyncRootPos", default)]
+    cycle_sync_root_pos: Option<bool>,
+    #[serde(rename = "CycleSyncRootRot", default)]
+    cycle_sync_root_rot: Option<bool>,
+    #[serde(rename = "CycleSyncRootHeight", default)]
+    cycle_sync_root_height: Option<bool>,
 }
 
 /// Text layout of a written clip.
@@ -46,6 +53,16 @@ pub fn load_clip(path: &Path, character: &Character) -> Result<MotionClip> {
 
 /// Parses DeepMimic motion JSON for `character`. `source` names the input in errors.
 pub fn parse_clip(text: &str, source: &str, character: &Character) -> Result<MotionClip> {
+    let trimmed = text.trim_start();
+    if !trimmed.is_empty() && !trimmed.starts_with('{') {
+        let (line, column) = crate::error::line_col(text, text.len() - trimmed.len());
+        return Err(Error::Json {
+            source_name: source.to_owned(),
+            line,
+            column,
+            msg: "expected a JSON object {\"Loop\": ..., \"Frames\": [...]}".to_owned(),
+        });
+    }
     let file: ClipFile = serde_json::from_str(text).map_err(|e| Error::json(source, &e))?;
     let loop_mode = match file.loop_mode.as_str() {
         "wrap" => LoopMode::Wrap,
@@ -99,7 +116,8 @@ pub fn parse_clip(text: &str, source: &str, character: &Character) -> Result<Mot
         dts,
         file.vel_filter_cutoff.unwrap_or(DEFAULT_VEL_FILTER_CUTOFF_HZ),
     )?
-    .with_joint_lists(lists))
+    .with_joint_lists(lists)
+    .with_cycle_sync([file.cycle_sync_root_pos, file.cycle_sync_root_rot, file.cycle_sync_root_height]))
 }
 
 fn pose_from_values(v: &[f64], character: &Character, source: &str, frame: usize) -> Result<Pose> {
@@ -162,6 +180,14 @@ pub fn clip_to_json_string(clip: &MotionClip, format: ClipFormat) -> String {
     let _ = write!(s, "{{{nl}\"Loop\":{sp}\"{}\",{nl}", clip.loop_mode().as_str());
     if clip.vel_filter_cutoff_hz() != DEFAULT_VEL_FILTER_CUTOFF_HZ {
         let _ = write!(s, "\"VelFilterCutoff\":{sp}{},{nl}", clip.vel_filter_cutoff_hz());
+    }
+    for (key, value) in ["CycleSyncRootPos", "CycleSyncRootRot", "CycleSyncRootHeight"]
+        .iter()
+        .zip(clip.cycle_sync())
+    {
+        if let Some(v) = value {
+            let _ = write!(s, "\"{key}\":{sp}{v},{nl}");
+        }
     }
     if let Some((r, l)) = clip.joint_lists() {
         let list = |v: &[usize]| v.iter().map(ToString::to_string).collect::<Vec<_>>().join(&format!(",{sp}"));

@@ -1,0 +1,36 @@
+//! Helpers of the cross-crate tests.
+
+use std::path::{Path, PathBuf};
+
+/// The repository root.
+pub fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// `../shared/data` beside the repository, or `None` after printing why the caller skips.
+pub fn shared_data(test: &str) -> Option<PathBuf> {
+    let dir = repo_root().join("../shared/data");
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        println!("SKIP {test}: {} is absent (the shared data set is not beside this checkout)", dir.display());
+        None
+    }
+}
+
+/// The project's humanoid.
+pub fn humanoid() -> motion::Character {
+    motion::character_toml::load(&repo_root().join("data/characters/humanoid3d.toml"))
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Files in `dir` whose names end with `suffix`, sorted.
+pub fn files(dir: &Path, suffix: &str) -> Vec<PathBuf> {
+    let mut out: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.to_string_lossy().ends_with(suffix))
+        .collect();
+    out.sort();
+    out
+}
