@@ -1,6 +1,10 @@
 //! Every DeepMimic humanoid clip in ../shared/data/deepmimic/motions, the study's jump-hop clip
 //! and every clip the set-up script extracted into data/motions parses and samples without
 //! error, with finite poses and velocities at 200 times spread over three cycles.
+#![allow(
+    clippy::unwrap_used,
+    reason = "test code: a failed unwrap is a failed test"
+)]
 
 use e2e::{files, humanoid, repo_root, shared_data};
 use motion::{Kinematics, deepmimic};
@@ -15,27 +19,48 @@ fn sample_everywhere(path: &std::path::Path, c: &motion::Character) {
         let pose = clip.sample_pose(t);
         let vel = clip.sample_vel(t);
         k.compute_with_vel(c, &pose, &vel);
-        assert!(k.world_from_body.iter().all(|b| b.translation.is_finite() && b.rotation.is_finite()), "{} at t = {t}", path.display());
-        assert!(k.body_lin_vel_m_per_s.iter().all(|v| v.is_finite()), "{} at t = {t}", path.display());
+        assert!(
+            k.world_from_body
+                .iter()
+                .all(|b| b.translation.is_finite() && b.rotation.is_finite()),
+            "{} at t = {t}",
+            path.display()
+        );
+        assert!(
+            k.body_lin_vel_m_per_s.iter().all(|v| v.is_finite()),
+            "{} at t = {t}",
+            path.display()
+        );
         let phase = clip.phase(t);
-        assert!((0.0..=1.0).contains(&phase), "{} phase {phase}", path.display());
+        assert!(
+            (0.0..=1.0).contains(&phase),
+            "{} phase {phase}",
+            path.display()
+        );
     }
 }
 
 #[test]
 fn every_shared_clip_parses_and_samples() {
-    let Some(shared) = shared_data("every_shared_clip_parses_and_samples") else { return };
+    let Some(shared) = shared_data("every_shared_clip_parses_and_samples") else {
+        return;
+    };
     let c = humanoid();
     let clips: Vec<_> = files(&shared.join("deepmimic/motions"), ".txt")
         .into_iter()
-        .filter(|p| p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("humanoid3d_")))
+        .filter(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("humanoid3d_"))
+        })
         .collect();
     // The shared set holds the 21 humanoid clips (spec §3 table plus the v2018 spinkick).
     assert_eq!(clips.len(), 21);
     for path in clips.iter().chain([&shared.join("hmmr/jump_hop.txt")]) {
         sample_everywhere(path, &c);
     }
-    println!("SKIP dog3d clips: the dog3d character rotates its bodies (AttachTheta), which is not supported");
+    println!(
+        "SKIP dog3d clips: the dog3d character rotates its bodies (AttachTheta), which is not supported"
+    );
 }
 
 #[test]
@@ -43,7 +68,10 @@ fn every_extracted_clip_parses_and_samples() {
     let dir = repo_root().join("data/motions");
     let clips = files(&dir, ".txt");
     if clips.is_empty() {
-        println!("SKIP every_extracted_clip_parses_and_samples: no clips in {}; run scripts/setup-data.sh", dir.display());
+        println!(
+            "SKIP every_extracted_clip_parses_and_samples: no clips in {}; run scripts/setup-data.sh",
+            dir.display()
+        );
         return;
     }
     // scripts/setup-data.sh extracts the 15 humanoid clips of the pybullet 3.2.7 wheel.

@@ -1,6 +1,10 @@
 //! Every malformed file under tests/corpus gives an error that names the file — never a panic,
 //! never acceptance. The expected fragment of each message is listed next to its file; the
 //! defects are described in tests/corpus/README.md.
+#![allow(
+    clippy::unwrap_used,
+    reason = "test code: a failed unwrap is a failed test"
+)]
 
 use std::path::Path;
 
@@ -13,7 +17,13 @@ fn corpus(kind: &str) -> std::path::PathBuf {
 
 /// Runs `load` on every `suffix` file of `kind`, checks the valid ones load and every other one
 /// fails with a message that starts with its path and contains its expected fragment.
-fn check<T>(kind: &str, suffix: &str, valid: &[&str], expected: &[(&str, &str)], load: impl Fn(&Path) -> motion::Result<T>) {
+fn check<T>(
+    kind: &str,
+    suffix: &str,
+    valid: &[&str],
+    expected: &[(&str, &str)],
+    load: impl Fn(&Path) -> motion::Result<T>,
+) {
     let mut seen = 0;
     for path in files(&corpus(kind), suffix) {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
@@ -32,13 +42,19 @@ fn check<T>(kind: &str, suffix: &str, valid: &[&str], expected: &[(&str, &str)],
             Ok(_) => panic!("{name} was accepted"),
             Err(e) => e.to_string(),
         };
-        assert!(msg.starts_with(&path.display().to_string()), "{name}: the error does not name the file: {msg}");
+        assert!(
+            msg.starts_with(&path.display().to_string()),
+            "{name}: the error does not name the file: {msg}"
+        );
         let fragment = expected
             .iter()
             .find(|(f, _)| *f == name)
             .unwrap_or_else(|| panic!("{name}: no expected message listed; it gave: {msg}"))
             .1;
-        assert!(msg.contains(fragment), "{name}: expected '{fragment}' in: {msg}");
+        assert!(
+            msg.contains(fragment),
+            "{name}: expected '{fragment}' in: {msg}"
+        );
         seen += 1;
     }
     assert_eq!(seen, expected.len(), "{kind}: every listed file must exist");
@@ -52,9 +68,18 @@ fn malformed_motion_clips_are_rejected() {
         ".txt",
         &["valid_walk_3frames.txt"],
         &[
-            ("chest_quat_zero.txt", "frame 1, values 8..12 (chest): quaternion cannot be normalised"),
-            ("dt_negative.txt", "frame 1, value 0 (dt): expected a positive"),
-            ("dt_zero_first_frame.txt", "frame 0, value 0 (dt): expected a positive"),
+            (
+                "chest_quat_zero.txt",
+                "frame 1, values 8..12 (chest): quaternion cannot be normalised",
+            ),
+            (
+                "dt_negative.txt",
+                "frame 1, value 0 (dt): expected a positive",
+            ),
+            (
+                "dt_zero_first_frame.txt",
+                "frame 0, value 0 (dt): expected a positive",
+            ),
             ("empty.txt", ":1:0: malformed JSON: EOF"),
             ("frame_43_numbers.txt", "frame 1: expected 44 numbers"),
             ("frame_45_numbers.txt", "frame 1: expected 44 numbers"),
@@ -63,14 +88,29 @@ fn malformed_motion_clips_are_rejected() {
             ("frames_not_array.txt", "invalid type: integer"),
             ("huge_number_1e999.txt", "number out of range"),
             ("just_brackets.txt", "expected a JSON object"),
-            ("loop_bounce.txt", "Loop: expected \"wrap\" or \"none\", found \"bounce\""),
+            (
+                "loop_bounce.txt",
+                "Loop: expected \"wrap\" or \"none\", found \"bounce\"",
+            ),
             ("loop_missing.txt", "missing field `Loop`"),
             ("nan_bare_token.txt", "malformed JSON: expected value"),
             ("non_utf8.txt", "cannot read"),
-            ("right_joints_index_99.txt", "RightJoints/LeftJoints: expected two lists of equal length"),
-            ("right_joints_without_left.txt", "RightJoints/LeftJoints: give both lists or neither"),
-            ("root_quat_zero.txt", "(root rotation): quaternion cannot be normalised"),
-            ("single_frame.txt", "a clip needs at least 2 frames, found 1"),
+            (
+                "right_joints_index_99.txt",
+                "RightJoints/LeftJoints: expected two lists of equal length",
+            ),
+            (
+                "right_joints_without_left.txt",
+                "RightJoints/LeftJoints: give both lists or neither",
+            ),
+            (
+                "root_quat_zero.txt",
+                "(root rotation): quaternion cannot be normalised",
+            ),
+            (
+                "single_frame.txt",
+                "a clip needs at least 2 frames, found 1",
+            ),
             ("string_in_frame.txt", "invalid type: string"),
             ("trailing_garbage.txt", "trailing characters"),
             ("truncated_mid_array.txt", "EOF while parsing"),
@@ -89,23 +129,38 @@ fn malformed_toml_characters_are_rejected() {
         &["small_valid.toml"],
         &[
             ("box_with_radius.toml", "a box body takes no radius_m"),
-            ("capsule_without_length.toml", "a capsule body needs length_m"),
+            (
+                "capsule_without_length.toml",
+                "a capsule body needs length_m",
+            ),
             ("duplicate_joint_name.toml", "duplicate joint name 'root'"),
             ("first_joint_not_free.toml", "joint 0 must be the free root"),
             ("joint_type_ball.toml", "unknown joint type 'ball'"),
             ("joints_empty.toml", "a character needs at least one joint"),
             ("limit_low_above_high.toml", "expected finite low <= high"),
-            ("mirror_pair_kind_mismatch.toml", "a pair needs two different joints of the same kind"),
-            ("mirror_pair_unknown_joint.toml", "mirror_pairs[0]: no joint named"),
+            (
+                "mirror_pair_kind_mismatch.toml",
+                "a pair needs two different joints of the same kind",
+            ),
+            (
+                "mirror_pair_unknown_joint.toml",
+                "mirror_pairs[0]: no joint named",
+            ),
             ("missing_body.toml", "missing field `body`"),
             ("nan_offset.toml", ".offset_m: not finite"),
             ("negative_mass.toml", "expected a positive mass"),
             ("offset_wrong_type.toml", "invalid type: string \"up\""),
             ("parent_defined_later.toml", "listed before this one"),
             ("parent_unknown.toml", "listed before this one"),
-            ("spherical_two_limit_pairs.toml", "a spherical joint takes 3 [low, high] pairs, found 2"),
+            (
+                "spherical_two_limit_pairs.toml",
+                "a spherical joint takes 3 [low, high] pairs, found 2",
+            ),
             ("toml_syntax_error.toml", ":"),
-            ("torque_on_fixed_joint.toml", "free and fixed joints are not actuated"),
+            (
+                "torque_on_fixed_joint.toml",
+                "free and fixed joints are not actuated",
+            ),
             ("two_free_joints.toml", "only joint 0 may be a free joint"),
             ("unknown_key_mass.toml", "unknown field `mass`"),
             ("zero_radius.toml", "shape sizes must be positive"),
@@ -124,7 +179,10 @@ fn malformed_deepmimic_characters_are_rejected() {
         &["small_valid.json"],
         &[
             ("attach_theta_nonzero.json", "AttachTheta*: rotated"),
-            ("bodydefs_count_mismatch.json", "BodyDefs: expected one body per joint"),
+            (
+                "bodydefs_count_mismatch.json",
+                "BodyDefs: expected one body per joint",
+            ),
             ("id_out_of_order.json", ".ID: expected ID"),
             ("joint_type_ball.json", "unknown joint type 'ball'"),
             ("malformed.json", "malformed JSON"),
@@ -135,13 +193,24 @@ fn malformed_deepmimic_characters_are_rejected() {
     );
     let character = dir.join("small_valid.json");
     for (name, fragment) in [
-        ("ctrl_pd_count_wrong.ctrl.json", "PDControllers: expected one entry per joint"),
+        (
+            "ctrl_pd_count_wrong.ctrl.json",
+            "PDControllers: expected one entry per joint",
+        ),
         ("ctrl_name_mismatch.ctrl.json", "expected joint"),
-        ("ctrl_use_world_coord.ctrl.json", "UseWorldCoord: world-frame PD targets are not supported"),
+        (
+            "ctrl_use_world_coord.ctrl.json",
+            "UseWorldCoord: world-frame PD targets are not supported",
+        ),
     ] {
         let path = dir.join(name);
-        let msg = deepmimic::load_character(&character, &path).unwrap_err().to_string();
-        assert!(msg.starts_with(&path.display().to_string()) && msg.contains(fragment), "{name}: {msg}");
+        let msg = deepmimic::load_character(&character, &path)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.starts_with(&path.display().to_string()) && msg.contains(fragment),
+            "{name}: {msg}"
+        );
     }
 }
 
@@ -152,27 +221,57 @@ fn malformed_bvh_files_are_rejected() {
         ".bvh",
         &["valid_tiny.bvh"],
         &[
-            ("channels_4.bvh", "expected 3 rotation channels, or 3 position and 3 rotation channels"),
-            ("channels_count_3_names_2.bvh", "CHANNELS says 3 but lists 2 names"),
+            (
+                "channels_4.bvh",
+                "expected 3 rotation channels, or 3 position and 3 rotation channels",
+            ),
+            (
+                "channels_count_3_names_2.bvh",
+                "CHANNELS says 3 but lists 2 names",
+            ),
             ("duplicate_joint_name.bvh", "duplicate joint name"),
-            ("empty.bvh", ":1: unexpected end of file; expected HIERARCHY"),
+            (
+                "empty.bvh",
+                ":1: unexpected end of file; expected HIERARCHY",
+            ),
             ("end_site_no_offset.bvh", "expected OFFSET x y z"),
-            ("frame_non_number.bvh", "expected a number for a channel value"),
+            (
+                "frame_non_number.bvh",
+                "expected a number for a channel value",
+            ),
             ("frame_time_missing.bvh", "expected 'Frame Time: <seconds>'"),
             ("frame_time_negative.bvh", "expected a positive frame time"),
             ("frame_time_zero.bvh", "expected a positive frame time"),
-            ("frame_too_few_numbers.bvh", "numbers in a frame (one per channel)"),
-            ("frame_too_many_numbers.bvh", "numbers in a frame (one per channel)"),
-            ("frames_3_but_2_lines.bvh", "'Frames: 3' but the file has 2 frame lines"),
+            (
+                "frame_too_few_numbers.bvh",
+                "numbers in a frame (one per channel)",
+            ),
+            (
+                "frame_too_many_numbers.bvh",
+                "numbers in a frame (one per channel)",
+            ),
+            (
+                "frames_3_but_2_lines.bvh",
+                "'Frames: 3' but the file has 2 frame lines",
+            ),
             ("joint_without_open_brace.bvh", "expected '{' after joint"),
             ("missing_hierarchy_keyword.bvh", "expected HIERARCHY"),
             ("missing_motion_section.bvh", "expected MOTION"),
             ("offset_non_number.bvh", "expected a number for OFFSET"),
             ("offset_two_numbers.bvh", "OFFSET takes 3 numbers, found 2"),
-            ("only_hierarchy.bvh", "unexpected end of file; expected ROOT"),
+            (
+                "only_hierarchy.bvh",
+                "unexpected end of file; expected ROOT",
+            ),
             ("root_no_channels.bvh", "expected CHANNELS"),
-            ("unbalanced_braces.bvh", "inside joint 'Hips', found 'MOTION'"),
-            ("unknown_channel_wrotation.bvh", "unknown channel 'Wrotation'"),
+            (
+                "unbalanced_braces.bvh",
+                "inside joint 'Hips', found 'MOTION'",
+            ),
+            (
+                "unknown_channel_wrotation.bvh",
+                "unknown channel 'Wrotation'",
+            ),
         ],
         Bvh::load,
     );

@@ -13,7 +13,10 @@ pub fn shared_data(test: &str) -> Option<PathBuf> {
     if dir.is_dir() {
         Some(dir)
     } else {
-        println!("SKIP {test}: {} is absent (the shared data set is not beside this checkout)", dir.display());
+        println!(
+            "SKIP {test}: {} is absent (the shared data set is not beside this checkout)",
+            dir.display()
+        );
         None
     }
 }

@@ -90,7 +90,11 @@ impl<'a> Lines<'a> {
             .map(|(i, l)| (i + 1, l.split_whitespace().collect::<Vec<_>>()))
             .filter(|(_, t)| !t.is_empty())
             .collect();
-        Self { source, lines, pos: 0 }
+        Self {
+            source,
+            lines,
+            pos: 0,
+        }
     }
 
     fn err(&self, line: usize, msg: impl Into<String>) -> Error {
@@ -106,11 +110,12 @@ impl<'a> Lines<'a> {
     }
 
     fn next(&mut self, expected: &str) -> Result<(usize, Vec<&'a str>)> {
-        let item = self
-            .lines
-            .get(self.pos)
-            .cloned()
-            .ok_or_else(|| self.err(self.last_line(), format!("unexpected end of file; expected {expected}")))?;
+        let item = self.lines.get(self.pos).cloned().ok_or_else(|| {
+            self.err(
+                self.last_line(),
+                format!("unexpected end of file; expected {expected}"),
+            )
+        })?;
         self.pos += 1;
         Ok(item)
     }
@@ -145,7 +150,10 @@ fn parse_offset(lines: &mut Lines<'_>) -> Result<Vec3> {
 fn expect_open(lines: &mut Lines<'_>, after: &str) -> Result<()> {
     let (n, t) = lines.next("{")?;
     if t != ["{"] {
-        return Err(lines.err(n, format!("expected '{{' after {after}, found '{}'", t.join(" "))));
+        return Err(lines.err(
+            n,
+            format!("expected '{{' after {after}, found '{}'", t.join(" ")),
+        ));
     }
     Ok(())
 }
@@ -153,19 +161,31 @@ fn expect_open(lines: &mut Lines<'_>, after: &str) -> Result<()> {
 fn parse_channels(lines: &mut Lines<'_>, joint: &str) -> Result<Vec<Channel>> {
     let (n, t) = lines.next("CHANNELS")?;
     if !t[0].eq_ignore_ascii_case("CHANNELS") {
-        return Err(lines.err(n, format!("expected CHANNELS for joint '{joint}', found '{}'", t.join(" "))));
+        return Err(lines.err(
+            n,
+            format!(
+                "expected CHANNELS for joint '{joint}', found '{}'",
+                t.join(" ")
+            ),
+        ));
     }
     let count: usize = t
         .get(1)
         .and_then(|c| c.parse().ok())
         .ok_or_else(|| lines.err(n, "expected CHANNELS <count> <names...>"))?;
     if t.len() - 2 != count {
-        return Err(lines.err(n, format!("CHANNELS says {count} but lists {} names", t.len() - 2)));
+        return Err(lines.err(
+            n,
+            format!("CHANNELS says {count} but lists {} names", t.len() - 2),
+        ));
     }
     let mut channels = Vec::with_capacity(count);
     for name in &t[2..] {
         let c = Channel::parse(name).ok_or_else(|| {
-            lines.err(n, format!("unknown channel '{name}'; expected X/Y/Z position or rotation"))
+            lines.err(
+                n,
+                format!("unknown channel '{name}'; expected X/Y/Z position or rotation"),
+            )
         })?;
         if channels.contains(&c) {
             return Err(lines.err(n, format!("channel '{name}' is listed twice")));
@@ -217,7 +237,14 @@ impl Bvh {
                 let channels = parse_channels(&mut lines, &name)?;
                 let first_channel = num_channels;
                 num_channels += channels.len();
-                joints.push(BvhJoint { name, parent, offset, channels, first_channel, end_site: None });
+                joints.push(BvhJoint {
+                    name,
+                    parent,
+                    offset,
+                    channels,
+                    first_channel,
+                    end_site: None,
+                });
                 stack.push(joints.len() - 1);
             }
             let Some(&current) = stack.last() else { break };
@@ -232,20 +259,35 @@ impl Bvh {
                 kw if kw.eq_ignore_ascii_case("JOINT") && t.len() >= 2 => {
                     pending.push((t[1..].join(" "), Some(current), n));
                 }
-                kw if kw.eq_ignore_ascii_case("End") && t.get(1).is_some_and(|s| s.eq_ignore_ascii_case("Site")) => {
+                kw if kw.eq_ignore_ascii_case("End")
+                    && t.get(1).is_some_and(|s| s.eq_ignore_ascii_case("Site")) =>
+                {
                     expect_open(&mut lines, "End Site")?;
                     let offset = parse_offset(&mut lines)?;
                     let (n2, t2) = lines.next("'}' closing End Site")?;
                     if t2 != ["}"] {
-                        return Err(lines.err(n2, format!("expected '}}' closing End Site, found '{}'", t2.join(" "))));
+                        return Err(lines.err(
+                            n2,
+                            format!("expected '}}' closing End Site, found '{}'", t2.join(" ")),
+                        ));
                     }
                     if joints[current].end_site.is_some() {
-                        return Err(lines.err(n, format!("joint '{}' has two End Sites", joints[current].name)));
+                        return Err(lines.err(
+                            n,
+                            format!("joint '{}' has two End Sites", joints[current].name),
+                        ));
                     }
                     joints[current].end_site = Some(offset);
                 }
                 _ => {
-                    return Err(lines.err(n, format!("expected JOINT, End Site or '}}' inside joint '{}', found '{}'", joints[current].name, t.join(" "))));
+                    return Err(lines.err(
+                        n,
+                        format!(
+                            "expected JOINT, End Site or '}}' inside joint '{}', found '{}'",
+                            joints[current].name,
+                            t.join(" ")
+                        ),
+                    ));
                 }
             }
         }
@@ -253,14 +295,25 @@ impl Bvh {
         // MOTION block.
         let (n, t) = lines.next("MOTION")?;
         if !t[0].eq_ignore_ascii_case("MOTION") {
-            return Err(lines.err(n, format!("expected MOTION after the hierarchy, found '{}'", t.join(" "))));
+            return Err(lines.err(
+                n,
+                format!(
+                    "expected MOTION after the hierarchy, found '{}'",
+                    t.join(" ")
+                ),
+            ));
         }
         let (n, t) = lines.next("Frames: <count>")?;
         let num_frames: usize = match t.as_slice() {
             [kw, v] if kw.eq_ignore_ascii_case("Frames:") => v
                 .parse()
                 .map_err(|_| lines.err(n, format!("expected a frame count, found '{v}'")))?,
-            _ => return Err(lines.err(n, format!("expected 'Frames: <count>', found '{}'", t.join(" ")))),
+            _ => {
+                return Err(lines.err(
+                    n,
+                    format!("expected 'Frames: <count>', found '{}'", t.join(" ")),
+                ));
+            }
         };
         let (n, t) = lines.next("Frame Time: <seconds>")?;
         let frame_time_secs: f64 = match t.as_slice() {
@@ -268,8 +321,18 @@ impl Bvh {
                 .parse()
                 .ok()
                 .filter(|x: &f64| x.is_finite() && *x > 0.0)
-                .ok_or_else(|| lines.err(n, format!("expected a positive frame time (s), found '{v}'")))?,
-            _ => return Err(lines.err(n, format!("expected 'Frame Time: <seconds>', found '{}'", t.join(" ")))),
+                .ok_or_else(|| {
+                    lines.err(
+                        n,
+                        format!("expected a positive frame time (s), found '{v}'"),
+                    )
+                })?,
+            _ => {
+                return Err(lines.err(
+                    n,
+                    format!("expected 'Frame Time: <seconds>', found '{}'", t.join(" ")),
+                ));
+            }
         };
         if num_frames == 0 {
             return Err(lines.err(n, "the file has no frames (Frames: 0)"));
@@ -281,7 +344,13 @@ impl Bvh {
                 return Err(lines.err(n, format!("more frame lines than 'Frames: {num_frames}'")));
             }
             if t.len() != num_channels {
-                return Err(lines.err(n, format!("expected {num_channels} numbers in a frame (one per channel), found {}", t.len())));
+                return Err(lines.err(
+                    n,
+                    format!(
+                        "expected {num_channels} numbers in a frame (one per channel), found {}",
+                        t.len()
+                    ),
+                ));
             }
             let mut values = Vec::with_capacity(num_channels);
             for tok in &t {
@@ -290,9 +359,19 @@ impl Bvh {
             frames.push(values);
         }
         if frames.len() != num_frames {
-            return Err(lines.err(lines.last_line(), format!("'Frames: {num_frames}' but the file has {} frame lines", frames.len())));
+            return Err(lines.err(
+                lines.last_line(),
+                format!(
+                    "'Frames: {num_frames}' but the file has {} frame lines",
+                    frames.len()
+                ),
+            ));
         }
-        Ok(Self { joints, frame_time_secs, frames })
+        Ok(Self {
+            joints,
+            frame_time_secs,
+            frames,
+        })
     }
 
     /// Channels per frame.
@@ -391,6 +470,9 @@ mod tests {
         assert!(err.starts_with("tiny:8:"), "{err}");
         let bad = TINY.replace("0 0 0 0 0 0 90 0 0\n", "0 0 0 0 0 0 90 0\n");
         let err = Bvh::parse(&bad, "tiny").unwrap_err().to_string();
-        assert!(err.starts_with("tiny:20:") && err.contains("expected 9 numbers"), "{err}");
+        assert!(
+            err.starts_with("tiny:20:") && err.contains("expected 9 numbers"),
+            "{err}"
+        );
     }
 }

@@ -270,7 +270,10 @@ impl Character {
     pub fn validate(&self, source: &str) -> Result<()> {
         let bad = |field: String, msg: String| Err(Error::invalid(source, field, msg));
         if self.joints.is_empty() {
-            return bad("joints".into(), "a character needs at least one joint".into());
+            return bad(
+                "joints".into(),
+                "a character needs at least one joint".into(),
+            );
         }
         if self.bodies.len() != self.joints.len() {
             return bad(
@@ -293,10 +296,7 @@ impl Character {
             match (i, j.kind, j.parent) {
                 (0, JointKind::Free, None) => {}
                 (0, _, _) => {
-                    return bad(
-                        at,
-                        "joint 0 must be the free root with no parent".into(),
-                    );
+                    return bad(at, "joint 0 must be the free root with no parent".into());
                 }
                 (_, JointKind::Free, _) => {
                     return bad(at, "only joint 0 may be a free joint".into());
@@ -305,7 +305,9 @@ impl Character {
                 (_, _, Some(p)) if p >= i => {
                     return bad(
                         at,
-                        format!("parent index {p} must be smaller than the joint's index {i} (list parents first)"),
+                        format!(
+                            "parent index {p} must be smaller than the joint's index {i} (list parents first)"
+                        ),
                     );
                 }
                 _ => {}
@@ -333,7 +335,7 @@ impl Character {
                 }
             }
             if let Some(t) = j.torque_limit_nm {
-                if !(t > 0.0) {
+                if t.is_nan() || t <= 0.0 {
                     return bad(
                         format!("{at}.torque_limit_nm"),
                         format!("expected a positive torque limit, found {t}"),
@@ -360,7 +362,7 @@ impl Character {
             }
             let b = &self.bodies[i];
             let at = format!("{at}.body");
-            if !(b.mass_kg > 0.0) || !b.mass_kg.is_finite() {
+            if b.mass_kg.is_nan() || b.mass_kg <= 0.0 || !b.mass_kg.is_finite() {
                 return bad(
                     format!("{at}.mass_kg"),
                     format!("expected a positive mass, found {}", b.mass_kg),
@@ -372,14 +374,20 @@ impl Character {
             let sizes_ok = match b.shape {
                 Shape::Sphere { radius_m } => radius_m > 0.0 && radius_m.is_finite(),
                 Shape::Capsule { radius_m, length_m } | Shape::Cylinder { radius_m, length_m } => {
-                    radius_m > 0.0 && length_m >= 0.0 && radius_m.is_finite() && length_m.is_finite()
+                    radius_m > 0.0
+                        && length_m >= 0.0
+                        && radius_m.is_finite()
+                        && length_m.is_finite()
                 }
                 Shape::Box { size_m } => size_m.min_element() > 0.0 && size_m.is_finite(),
             };
             if !sizes_ok {
                 return bad(
                     format!("{at}.shape"),
-                    format!("shape sizes must be positive and finite, found {:?}", b.shape),
+                    format!(
+                        "shape sizes must be positive and finite, found {:?}",
+                        b.shape
+                    ),
                 );
             }
         }

@@ -109,7 +109,9 @@ pub fn parse(text: &str, source: &str) -> Result<Character> {
             other => {
                 return Err(bad(
                     format!("{at}.type"),
-                    format!("unknown joint type '{other}'; expected free, spherical, revolute or fixed"),
+                    format!(
+                        "unknown joint type '{other}'; expected free, spherical, revolute or fixed"
+                    ),
                 ));
             }
         };
@@ -140,7 +142,10 @@ pub fn parse(text: &str, source: &str) -> Result<Character> {
     for (k, [r, l]) in file.mirror_pairs.iter().enumerate() {
         let find = |n: &String| {
             joints.iter().position(|j| &j.name == n).ok_or_else(|| {
-                bad(format!("mirror_pairs[{k}]"), format!("no joint named '{n}'"))
+                bad(
+                    format!("mirror_pairs[{k}]"),
+                    format!("no joint named '{n}'"),
+                )
             })
         };
         mirror_pairs.push((find(r)?, find(l)?));
@@ -198,7 +203,11 @@ fn body_from_file(b: &BodyFile, at: &str, source: &str) -> Result<Body> {
             forbid(b.radius_m.is_some(), "radius_m")?;
             forbid(b.length_m.is_some(), "length_m")?;
             let size = b.size_m.ok_or_else(|| {
-                Error::invalid(source, format!("{at}.size_m"), "a box body needs size_m = [x, y, z]")
+                Error::invalid(
+                    source,
+                    format!("{at}.size_m"),
+                    "a box body needs size_m = [x, y, z]",
+                )
             })?;
             Shape::Box {
                 size_m: Vec3::from(size),
@@ -276,6 +285,11 @@ pub fn to_toml_string(character: &Character) -> Result<String> {
             .collect(),
         joints,
     };
-    toml::to_string(&file)
-        .map_err(|e| Error::invalid(&character.name, "character", format!("cannot write TOML: {e}")))
+    toml::to_string(&file).map_err(|e| {
+        Error::invalid(
+            &character.name,
+            "character",
+            format!("cannot write TOML: {e}"),
+        )
+    })
 }

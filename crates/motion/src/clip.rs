@@ -68,12 +68,20 @@ impl MotionClip {
             return Err(Error::invalid(
                 source,
                 "Frames",
-                format!("{} frames but {} durations", frames.len(), frame_dt_secs.len()),
+                format!(
+                    "{} frames but {} durations",
+                    frames.len(),
+                    frame_dt_secs.len()
+                ),
             ));
         }
         let last = frames.len() - 1;
         for (i, &dt) in frame_dt_secs.iter().enumerate() {
-            let ok = if i < last { dt > 0.0 && dt.is_finite() } else { dt.is_finite() };
+            let ok = if i < last {
+                dt > 0.0 && dt.is_finite()
+            } else {
+                dt.is_finite()
+            };
             if !ok {
                 return Err(Error::invalid(
                     source,
@@ -85,30 +93,52 @@ impl MotionClip {
         if !vel_filter_cutoff_hz.is_finite() {
             return Err(Error::invalid(source, "VelFilterCutoff", "not finite"));
         }
-        let layout: Vec<std::mem::Discriminant<JointCoord>> =
-            frames[0].joints.iter().map(std::mem::discriminant).collect();
+        let layout: Vec<std::mem::Discriminant<JointCoord>> = frames[0]
+            .joints
+            .iter()
+            .map(std::mem::discriminant)
+            .collect();
         for (i, f) in frames.iter_mut().enumerate() {
             let at = |what: &str| format!("frame {i}, {what}");
             if f.joints.len() != layout.len()
-                || f.joints.iter().map(std::mem::discriminant).ne(layout.iter().copied())
+                || f.joints
+                    .iter()
+                    .map(std::mem::discriminant)
+                    .ne(layout.iter().copied())
             {
-                return Err(Error::invalid(source, at("joints"), "frames differ in layout"));
+                return Err(Error::invalid(
+                    source,
+                    at("joints"),
+                    "frames differ in layout",
+                ));
             }
             if !f.root_pos_m.is_finite() {
                 return Err(Error::invalid(source, at("root position"), "not finite"));
             }
             f.root_rot = quat_renormalize(f.root_rot).ok_or_else(|| {
-                Error::invalid(source, at("root rotation"), "quaternion cannot be normalised (zero or not finite)")
+                Error::invalid(
+                    source,
+                    at("root rotation"),
+                    "quaternion cannot be normalised (zero or not finite)",
+                )
             })?;
             for (j, c) in f.joints.iter_mut().enumerate() {
                 match c {
                     JointCoord::Rotation(q) => {
                         *q = quat_renormalize(*q).ok_or_else(|| {
-                            Error::invalid(source, at(&format!("joint {j}")), "quaternion cannot be normalised (zero or not finite)")
+                            Error::invalid(
+                                source,
+                                at(&format!("joint {j}")),
+                                "quaternion cannot be normalised (zero or not finite)",
+                            )
                         })?;
                     }
                     JointCoord::Angle(a) if !a.is_finite() => {
-                        return Err(Error::invalid(source, at(&format!("joint {j}")), "angle not finite"));
+                        return Err(Error::invalid(
+                            source,
+                            at(&format!("joint {j}")),
+                            "angle not finite",
+                        ));
                     }
                     _ => {}
                 }
@@ -261,14 +291,24 @@ impl MotionClip {
             out.root_pos_m += self.cycle_delta_m() * cycles as f32;
             return;
         }
-        out.root_pos_m = a.root_pos_m.lerp(b.root_pos_m, alpha) + self.cycle_delta_m() * cycles as f32;
+        out.root_pos_m =
+            a.root_pos_m.lerp(b.root_pos_m, alpha) + self.cycle_delta_m() * cycles as f32;
         out.root_rot = a.root_rot.slerp(b.root_rot, alpha);
         out.joints.clear();
-        out.joints.extend(a.joints.iter().zip(&b.joints).map(|(ja, jb)| match (*ja, *jb) {
-            (JointCoord::Rotation(qa), JointCoord::Rotation(qb)) => JointCoord::Rotation(qa.slerp(qb, alpha)),
-            (JointCoord::Angle(x), JointCoord::Angle(y)) => JointCoord::Angle(x + (y - x) * alpha),
-            (c, _) => c,
-        }));
+        out.joints.extend(
+            a.joints
+                .iter()
+                .zip(&b.joints)
+                .map(|(ja, jb)| match (*ja, *jb) {
+                    (JointCoord::Rotation(qa), JointCoord::Rotation(qb)) => {
+                        JointCoord::Rotation(qa.slerp(qb, alpha))
+                    }
+                    (JointCoord::Angle(x), JointCoord::Angle(y)) => {
+                        JointCoord::Angle(x + (y - x) * alpha)
+                    }
+                    (c, _) => c,
+                }),
+        );
     }
 
     /// The pose at `t_secs`.

@@ -91,9 +91,7 @@ impl Error {
 
     /// Wraps a toml error with the input's name, turning its byte span into a line and column.
     pub(crate) fn toml(source_name: &str, text: &str, err: &toml::de::Error) -> Self {
-        let (line, column) = err
-            .span()
-            .map_or((1, 1), |span| line_col(text, span.start));
+        let (line, column) = err.span().map_or((1, 1), |span| line_col(text, span.start));
         Self::Toml {
             source_name: source_name.to_owned(),
             line,

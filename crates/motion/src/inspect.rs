@@ -50,7 +50,8 @@ pub struct LoopClosure {
 impl LoopClosure {
     /// Whether the clip closes into a complete cycle (see the thresholds above).
     pub fn is_complete_cycle(&self) -> bool {
-        self.jump_in_steps <= CYCLE_JUMP_STEPS && self.root_height_jump_m <= CYCLE_ROOT_HEIGHT_JUMP_M
+        self.jump_in_steps <= CYCLE_JUMP_STEPS
+            && self.root_height_jump_m <= CYCLE_ROOT_HEIGHT_JUMP_M
     }
 }
 
@@ -87,7 +88,10 @@ pub fn loop_closure(character: &Character, clip: &MotionClip) -> LoopClosure {
         _ => 0.0,
     };
     let mut steps = (0.0_f32, String::new());
-    let root_step = frames.windows(2).map(|w| quat_angle(w[0].root_rot.conjugate() * w[1].root_rot)).fold(0.0, f32::max);
+    let root_step = frames
+        .windows(2)
+        .map(|w| quat_angle(w[0].root_rot.conjugate() * w[1].root_rot))
+        .fold(0.0, f32::max);
     let root_jump = quat_angle(a.root_rot.conjugate() * b.root_rot);
     if root_jump > CYCLE_MIN_JUMP_RAD {
         steps = (root_jump / root_step.max(1e-3), "root".to_owned());
@@ -97,13 +101,22 @@ pub fn loop_closure(character: &Character, clip: &MotionClip) -> LoopClosure {
         if jump <= CYCLE_MIN_JUMP_RAD {
             continue;
         }
-        let step = frames.windows(2).map(|w| step_angle(&w[0].joints[j], &w[1].joints[j])).fold(0.0, f32::max);
+        let step = frames
+            .windows(2)
+            .map(|w| step_angle(&w[0].joints[j], &w[1].joints[j]))
+            .fold(0.0, f32::max);
         let ratio = jump / step.max(1e-3);
         if ratio > steps.0 {
             steps = (ratio, joint.name.clone());
         }
     }
-    let mean = |v: &[f32]| if v.is_empty() { 0.0 } else { v.iter().sum::<f32>() / v.len() as f32 };
+    let mean = |v: &[f32]| {
+        if v.is_empty() {
+            0.0
+        } else {
+            v.iter().sum::<f32>() / v.len() as f32
+        }
+    };
     LoopClosure {
         pose_jump_mean_rad: mean(&jumps),
         pose_jump_max_rad: best.0,
@@ -247,11 +260,16 @@ impl fmt::Display for LoopClosure {
 }
 
 /// Writes the foot lines shared by the clip and retarget reports.
-pub(crate) fn fmt_feet(f: &mut fmt::Formatter<'_>, feet: &[FootStats], penetration_m: f32) -> fmt::Result {
+pub(crate) fn fmt_feet(
+    f: &mut fmt::Formatter<'_>,
+    feet: &[FootStats],
+    penetration_m: f32,
+) -> fmt::Result {
     for foot in feet {
-        let contact = foot
-            .contact_height_mean_m
-            .map_or_else(|| "never in contact".to_owned(), |h| format!("{:.3} m mean height in contact", h));
+        let contact = foot.contact_height_mean_m.map_or_else(
+            || "never in contact".to_owned(),
+            |h| format!("{:.3} m mean height in contact", h),
+        );
         writeln!(
             f,
             "  {:<14} lowest {:+.3} m, {contact}, in contact {:.0}% of frames",
@@ -260,12 +278,20 @@ pub(crate) fn fmt_feet(f: &mut fmt::Formatter<'_>, feet: &[FootStats], penetrati
             foot.contact_fraction * 100.0
         )?;
     }
-    writeln!(f, "  ground penetration (deepest body) {:.3} m", penetration_m)
+    writeln!(
+        f,
+        "  ground penetration (deepest body) {:.3} m",
+        penetration_m
+    )
 }
 
 impl fmt::Display for ClipReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "duration      {:.4} s ({} frames at {:.1} Hz)", self.duration_secs, self.num_frames, self.frame_rate_hz)?;
+        writeln!(
+            f,
+            "duration      {:.4} s ({} frames at {:.1} Hz)",
+            self.duration_secs, self.num_frames, self.frame_rate_hz
+        )?;
         writeln!(f, "loop          {}", self.loop_mode.as_str())?;
         let d = self.root_delta_m;
         writeln!(
@@ -285,9 +311,15 @@ impl fmt::Display for ClipReport {
                 CYCLE_ROOT_HEIGHT_JUMP_M
             );
             if self.loop_mode == LoopMode::Wrap {
-                writeln!(f, "  WARNING: not a complete cycle: {why}; with Loop \"wrap\" the reference jumps every cycle")?;
+                writeln!(
+                    f,
+                    "  WARNING: not a complete cycle: {why}; with Loop \"wrap\" the reference jumps every cycle"
+                )?;
             } else {
-                writeln!(f, "  note: not a cycle ({why}); fine for Loop \"none\", do not wrap it")?;
+                writeln!(
+                    f,
+                    "  note: not a cycle ({why}); fine for Loop \"none\", do not wrap it"
+                )?;
             }
         }
         writeln!(f, "feet")?;

@@ -49,8 +49,14 @@ impl Kinematics {
                 None => Transform::new(pose.root_pos_m, pose.root_rot),
                 Some(p) => {
                     let parent = self.world_from_joint[p];
-                    let local = pose.joints.get(j).map_or(glam::Quat::IDENTITY, |c| c.local_rot());
-                    Transform::new(parent.transform_point(joint.offset_m), parent.rotation * local)
+                    let local = pose
+                        .joints
+                        .get(j)
+                        .map_or(glam::Quat::IDENTITY, |c| c.local_rot());
+                    Transform::new(
+                        parent.transform_point(joint.offset_m),
+                        parent.rotation * local,
+                    )
                 }
             };
             self.world_from_joint[j] = t;

@@ -26,7 +26,11 @@ fn mirror_coord(c: JointCoord) -> JointCoord {
 /// each pair have mirrored offsets and bodies (to 0.1 mm).
 pub fn check_symmetric(character: &Character) -> Result<()> {
     if character.mirror_pairs.is_empty() {
-        return Err(Error::invalid(&character.name, "mirror_pairs", "the character declares no left/right joint pairs"));
+        return Err(Error::invalid(
+            &character.name,
+            "mirror_pairs",
+            "the character declares no left/right joint pairs",
+        ));
     }
     let flip = |v: Vec3| Vec3::new(v.x, v.y, -v.z);
     for &(r, l) in &character.mirror_pairs {
@@ -61,6 +65,10 @@ pub fn mirror_pose(character: &Character, pose: &Pose) -> Pose {
 /// The mirror image of a clip (same timing); velocities are recomputed from the mirrored frames.
 pub fn mirror_clip(character: &Character, clip: &MotionClip) -> Result<MotionClip> {
     check_symmetric(character)?;
-    let frames = clip.frames().iter().map(|p| mirror_pose(character, p)).collect();
+    let frames = clip
+        .frames()
+        .iter()
+        .map(|p| mirror_pose(character, p))
+        .collect();
     clip.with_frames("mirrored clip", frames)
 }

@@ -177,7 +177,9 @@ impl PoseVel {
         self.root_ang_rad_per_s = a.root_ang_rad_per_s.lerp(b.root_ang_rad_per_s, alpha);
         for ((out, ra), rb) in self.joints.iter_mut().zip(&a.joints).zip(&b.joints) {
             *out = match (*ra, *rb) {
-                (JointRate::Angular(x), JointRate::Angular(y)) => JointRate::Angular(x.lerp(y, alpha)),
+                (JointRate::Angular(x), JointRate::Angular(y)) => {
+                    JointRate::Angular(x.lerp(y, alpha))
+                }
                 (JointRate::Angle(x), JointRate::Angle(y)) => JointRate::Angle(x + (y - x) * alpha),
                 _ => *ra,
             };

@@ -12,13 +12,18 @@ pub fn finite_difference(a: &Pose, b: &Pose, dt_secs: f32, out: &mut PoseVel) {
     out.root_lin_m_per_s = (b.root_pos_m - a.root_pos_m) * inv_dt;
     out.root_ang_rad_per_s = quat_to_rotvec(b.root_rot * a.root_rot.conjugate()) * inv_dt;
     out.joints.clear();
-    out.joints.extend(a.joints.iter().zip(&b.joints).map(|(ja, jb)| match (*ja, *jb) {
-        (JointCoord::Rotation(qa), JointCoord::Rotation(qb)) => {
-            JointRate::Angular(quat_to_rotvec(qa.conjugate() * qb) * inv_dt)
-        }
-        (JointCoord::Angle(x), JointCoord::Angle(y)) => JointRate::Angle((y - x) * inv_dt),
-        _ => JointRate::None,
-    }));
+    out.joints.extend(
+        a.joints
+            .iter()
+            .zip(&b.joints)
+            .map(|(ja, jb)| match (*ja, *jb) {
+                (JointCoord::Rotation(qa), JointCoord::Rotation(qb)) => {
+                    JointRate::Angular(quat_to_rotvec(qa.conjugate() * qb) * inv_dt)
+                }
+                (JointCoord::Angle(x), JointCoord::Angle(y)) => JointRate::Angle((y - x) * inv_dt),
+                _ => JointRate::None,
+            }),
+    );
 }
 
 /// Zero-phase 2nd-order Butterworth low-pass, run forward then backward over `samples` in
@@ -144,7 +149,9 @@ mod tests {
     #[test]
     fn attenuates_high_frequencies() {
         // A 15 Hz alternating signal sampled at 30 Hz is far above the 6 Hz cut-off.
-        let mut x: Vec<f64> = (0..60).map(|i| if i % 2 == 0 { 1.0 } else { -1.0 }).collect();
+        let mut x: Vec<f64> = (0..60)
+            .map(|i| if i % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
         butterworth_zero_phase(&mut x, 1.0 / 30.0, 6.0);
         let mid = x[20..40].iter().map(|v| v.abs()).fold(0.0, f64::max);
         assert!(mid < 0.05, "max amplitude {mid}");

@@ -1,5 +1,9 @@
 //! Our TOML humanoid against DeepMimic's own character + controller JSON, field by field, and
 //! the published figures (spec §1.3: 15 joints, 43 pose numbers, 34 DoF, 45 kg).
+#![allow(
+    clippy::unwrap_used,
+    reason = "test code: a failed unwrap is a failed test"
+)]
 
 mod common;
 
@@ -18,17 +22,28 @@ fn humanoid_toml_has_the_published_figures() {
     assert!((w[0] - 1.0 / 4.8).abs() < 1e-6);
     assert!((w.iter().sum::<f32>() - 1.0).abs() < 1e-6);
     let kinds: Vec<JointKind> = c.joints.iter().map(|j| j.kind).collect();
-    assert_eq!(kinds.iter().filter(|k| **k == JointKind::Spherical).count(), 8);
-    assert_eq!(kinds.iter().filter(|k| **k == JointKind::Revolute).count(), 4);
+    assert_eq!(
+        kinds.iter().filter(|k| **k == JointKind::Spherical).count(),
+        8
+    );
+    assert_eq!(
+        kinds.iter().filter(|k| **k == JointKind::Revolute).count(),
+        4
+    );
     assert_eq!(kinds.iter().filter(|k| **k == JointKind::Fixed).count(), 2);
     // The feet are the ankles (end effectors nearest the ground), not the wrists.
-    let feet: Vec<&str> = c.foot_joints().iter().map(|&j| c.joints[j].name.as_str()).collect();
+    let feet: Vec<&str> = c
+        .foot_joints()
+        .iter()
+        .map(|&j| c.joints[j].name.as_str())
+        .collect();
     assert_eq!(feet, ["right_ankle", "left_ankle"]);
 }
 
 #[test]
 fn humanoid_toml_equals_deepmimic_json_field_by_field() {
-    let Some(shared) = common::shared_data("humanoid_toml_equals_deepmimic_json_field_by_field") else {
+    let Some(shared) = common::shared_data("humanoid_toml_equals_deepmimic_json_field_by_field")
+    else {
         return;
     };
     let dm = deepmimic::load_character(
@@ -79,13 +94,28 @@ fn toml_writer_round_trips() {
 
 #[test]
 fn toml_errors_name_the_line_and_field() {
-    let text = std::fs::read_to_string(common::repo_root().join("data/characters/humanoid3d.toml")).unwrap();
+    let text = std::fs::read_to_string(common::repo_root().join("data/characters/humanoid3d.toml"))
+        .unwrap();
     let bad = text.replacen("mass_kg = 6.0", "mass = 6.0", 1);
-    let err = character_toml::parse(&bad, "h.toml").unwrap_err().to_string();
-    assert!(err.starts_with("h.toml:") && err.contains("unknown field `mass`"), "{err}");
-    let line = text.lines().position(|l| l.contains("mass_kg = 6.0")).unwrap() + 1;
+    let err = character_toml::parse(&bad, "h.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.starts_with("h.toml:") && err.contains("unknown field `mass`"),
+        "{err}"
+    );
+    let line = text
+        .lines()
+        .position(|l| l.contains("mass_kg = 6.0"))
+        .unwrap()
+        + 1;
     assert!(err.starts_with(&format!("h.toml:{line}:")), "{err}");
     let bad = text.replacen("mass_kg = 14.0", "mass_kg = -14.0", 1);
-    let err = character_toml::parse(&bad, "h.toml").unwrap_err().to_string();
-    assert!(err.contains("joints[1] (chest).body.mass_kg") && err.contains("positive mass"), "{err}");
+    let err = character_toml::parse(&bad, "h.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("joints[1] (chest).body.mass_kg") && err.contains("positive mass"),
+        "{err}"
+    );
 }

@@ -1,6 +1,10 @@
 //! Clip sampling and reference velocities against an independent Python implementation of the
 //! spec (scripts/gen_clip_reference.py → tests/fixtures/walk_sampling_reference.json), plus
 //! the reader/writer round trip and validation errors.
+#![allow(
+    clippy::unwrap_used,
+    reason = "test code: a failed unwrap is a failed test"
+)]
 
 mod common;
 
@@ -10,14 +14,21 @@ use motion::{JointCoord, JointRate, MotionClip};
 fn walk(test: &str) -> Option<(motion::Character, MotionClip)> {
     let shared = common::shared_data(test)?;
     let c = common::humanoid();
-    let clip = deepmimic::load_clip(&shared.join("deepmimic/motions/humanoid3d_walk.txt"), &c).unwrap();
+    let clip =
+        deepmimic::load_clip(&shared.join("deepmimic/motions/humanoid3d_walk.txt"), &c).unwrap();
     Some((c, clip))
 }
 
 fn check_vel(c: &motion::Character, v: &motion::PoseVel, r: &serde_json::Value, what: &str) {
     let tol = 2e-3; // rad/s or m/s: f32 frames vs the double-precision reference.
-    assert!((v.root_lin_m_per_s - common::v3(&r["root_lin_vel_m_per_s"])).length() < tol, "{what} root lin");
-    assert!((v.root_ang_rad_per_s - common::v3(&r["root_ang_vel_rad_per_s"])).length() < tol, "{what} root ang");
+    assert!(
+        (v.root_lin_m_per_s - common::v3(&r["root_lin_vel_m_per_s"])).length() < tol,
+        "{what} root lin"
+    );
+    assert!(
+        (v.root_ang_rad_per_s - common::v3(&r["root_ang_vel_rad_per_s"])).length() < tol,
+        "{what} root ang"
+    );
     for (j, joint) in c.joints.iter().enumerate() {
         match v.joints[j] {
             JointRate::Angular(w) => {
@@ -25,7 +36,9 @@ fn check_vel(c: &motion::Character, v: &motion::PoseVel, r: &serde_json::Value, 
                 assert!((w - e).length() < tol, "{what} {}: {w} vs {e}", joint.name);
             }
             JointRate::Angle(a) => {
-                let e = r["joint_angle_rate_rad_per_s"][&joint.name].as_f64().unwrap() as f32;
+                let e = r["joint_angle_rate_rad_per_s"][&joint.name]
+                    .as_f64()
+                    .unwrap() as f32;
                 assert!((a - e).abs() < tol, "{what} {}: {a} vs {e}", joint.name);
             }
             JointRate::None => {}
@@ -35,7 +48,9 @@ fn check_vel(c: &motion::Character, v: &motion::PoseVel, r: &serde_json::Value, 
 
 #[test]
 fn sampling_matches_the_independent_reference() {
-    let Some((c, clip)) = walk("sampling_matches_the_independent_reference") else { return };
+    let Some((c, clip)) = walk("sampling_matches_the_independent_reference") else {
+        return;
+    };
     let reference = common::fixture("walk_sampling_reference.json");
     // Spec §3: 39 frames of 0.033332 s, duration = 38 · 0.033332 = 1.266616 s.
     assert_eq!(clip.num_frames(), 39);
@@ -45,10 +60,19 @@ fn sampling_matches_the_independent_reference() {
     for s in reference["samples"].as_array().unwrap() {
         let t = s["t_secs"].as_f64().unwrap();
         let what = format!("t = {t}");
-        assert!((clip.phase(t) - s["phase"].as_f64().unwrap()).abs() < 1e-9, "{what}");
+        assert!(
+            (clip.phase(t) - s["phase"].as_f64().unwrap()).abs() < 1e-9,
+            "{what}"
+        );
         let pose = clip.sample_pose(t);
-        assert!((pose.root_pos_m - common::v3(&s["root_pos_m"])).length() < 2e-5, "{what}");
-        assert!(common::rot_dist(pose.root_rot, common::quat_xyzw(&s["root_rot_xyzw"])) < 1e-5, "{what}");
+        assert!(
+            (pose.root_pos_m - common::v3(&s["root_pos_m"])).length() < 2e-5,
+            "{what}"
+        );
+        assert!(
+            common::rot_dist(pose.root_rot, common::quat_xyzw(&s["root_rot_xyzw"])) < 1e-5,
+            "{what}"
+        );
         for (j, joint) in c.joints.iter().enumerate() {
             match pose.joints[j] {
                 JointCoord::Rotation(q) => {
@@ -70,42 +94,70 @@ fn sampling_matches_the_independent_reference() {
     }
     // Unfiltered forward difference of frames 0 → 1.
     let mut raw = clip.frame_vels()[0].clone();
-    motion::velocity::finite_difference(&clip.frames()[0], &clip.frames()[1], clip.frame_dt_secs()[0] as f32, &mut raw);
+    motion::velocity::finite_difference(
+        &clip.frames()[0],
+        &clip.frames()[1],
+        clip.frame_dt_secs()[0] as f32,
+        &mut raw,
+    );
     check_vel(&c, &raw, &reference["raw_frame_vel_0"], "raw frame 0");
 }
 
 #[test]
 fn sampling_at_frame_times_returns_the_frames() {
-    let Some((_, clip)) = walk("sampling_at_frame_times_returns_the_frames") else { return };
-    for (i, t) in clip.frame_start_secs().iter().enumerate().take(clip.num_frames() - 1) {
+    let Some((_, clip)) = walk("sampling_at_frame_times_returns_the_frames") else {
+        return;
+    };
+    for (i, t) in clip
+        .frame_start_secs()
+        .iter()
+        .enumerate()
+        .take(clip.num_frames() - 1)
+    {
         assert_eq!(clip.sample_pose(*t), clip.frames()[i], "frame {i}");
     }
     // One cycle later the pose is the same but the root has moved by the cycle delta.
     let t = 0.3;
-    let (a, b) = (clip.sample_pose(t), clip.sample_pose(t + clip.duration_secs()));
+    let (a, b) = (
+        clip.sample_pose(t),
+        clip.sample_pose(t + clip.duration_secs()),
+    );
     assert!((b.root_pos_m - a.root_pos_m - clip.cycle_delta_m()).length() < 1e-5);
     assert_eq!(a.joints, b.joints);
 }
 
 #[test]
 fn non_looping_clips_clamp() {
-    let Some(shared) = common::shared_data("non_looping_clips_clamp") else { return };
+    let Some(shared) = common::shared_data("non_looping_clips_clamp") else {
+        return;
+    };
     let c = common::humanoid();
-    let clip = deepmimic::load_clip(&shared.join("deepmimic/motions/humanoid3d_kick.txt"), &c).unwrap();
+    let clip =
+        deepmimic::load_clip(&shared.join("deepmimic/motions/humanoid3d_kick.txt"), &c).unwrap();
     let end = clip.duration_secs();
     assert_eq!(clip.sample_pose(end + 5.0), *clip.frames().last().unwrap());
     assert_eq!(clip.sample_pose(-1.0), clip.frames()[0]);
     assert_eq!(clip.phase(end + 5.0), 1.0);
     let v = clip.sample_vel(end + 0.1);
     assert_eq!(v.root_lin_m_per_s, glam::Vec3::ZERO);
-    assert!(v.joints.iter().all(|r| r.local_ang_vel() == glam::Vec3::ZERO));
+    assert!(
+        v.joints
+            .iter()
+            .all(|r| r.local_ang_vel() == glam::Vec3::ZERO)
+    );
 }
 
 #[test]
 fn writer_then_reader_gives_the_identical_clip() {
-    let Some(shared) = common::shared_data("writer_then_reader_gives_the_identical_clip") else { return };
+    let Some(shared) = common::shared_data("writer_then_reader_gives_the_identical_clip") else {
+        return;
+    };
     let c = common::humanoid();
-    for name in ["humanoid3d_walk.txt", "humanoid3d_run.txt", "humanoid3d_kick.txt"] {
+    for name in [
+        "humanoid3d_walk.txt",
+        "humanoid3d_run.txt",
+        "humanoid3d_kick.txt",
+    ] {
         let clip = deepmimic::load_clip(&shared.join("deepmimic/motions").join(name), &c).unwrap();
         for format in [ClipFormat::Pretty, ClipFormat::Minified] {
             let text = deepmimic::clip_to_json_string(&clip, format);
@@ -132,23 +184,44 @@ fn validation_errors_name_the_frame_and_field() {
         }
         serde_json::to_string(&v).unwrap()
     };
-    let clip = |frames: &[String]| format!("{{\"Loop\": \"wrap\", \"Frames\": [{}]}}", frames.join(","));
-    let err = |text: String| deepmimic::parse_clip(&text, "c.txt", &c).unwrap_err().to_string();
+    let clip =
+        |frames: &[String]| format!("{{\"Loop\": \"wrap\", \"Frames\": [{}]}}", frames.join(","));
+    let err = |text: String| {
+        deepmimic::parse_clip(&text, "c.txt", &c)
+            .unwrap_err()
+            .to_string()
+    };
 
     let e = err(clip(&[frame(0.1, 1.0), frame(0.0, 0.0)]));
-    assert!(e.contains("c.txt: frame 1, values 4..8 (root rotation)") && e.contains("cannot be normalised"), "{e}");
+    assert!(
+        e.contains("c.txt: frame 1, values 4..8 (root rotation)")
+            && e.contains("cannot be normalised"),
+        "{e}"
+    );
     let e = err(clip(&[frame(0.0, 1.0), frame(0.1, 1.0)]));
-    assert!(e.contains("frame 0, value 0 (dt)") && e.contains("positive"), "{e}");
+    assert!(
+        e.contains("frame 0, value 0 (dt)") && e.contains("positive"),
+        "{e}"
+    );
     let mut short = frame(0.1, 1.0);
     short = short.replacen("[0.1,", "[", 1);
     let e = err(clip(&[frame(0.1, 1.0), short]));
-    assert!(e.contains("frame 1: expected 44 numbers") && e.contains("found 43"), "{e}");
+    assert!(
+        e.contains("frame 1: expected 44 numbers") && e.contains("found 43"),
+        "{e}"
+    );
     let e = err(clip(&[frame(0.1, 1.0)]));
     assert!(e.contains("at least 2 frames"), "{e}");
     let e = err("{\"Loop\": \"wrap\", \"Frames\": []}".into());
     assert!(e.contains("no frames"), "{e}");
-    let e = err(clip(&[frame(0.1, 1.0), frame(0.1, 1.0).replacen("0.85", "1e999", 1)]));
+    let e = err(clip(&[
+        frame(0.1, 1.0),
+        frame(0.1, 1.0).replacen("0.85", "1e999", 1),
+    ]));
     assert!(e.starts_with("c.txt:1:"), "{e}");
     let e = err("{\"Loop\": \"wrap\",\n \"Frames\": [[0.1, 2,]]}".into());
-    assert!(e.starts_with("c.txt:2:") && e.contains("malformed JSON"), "{e}");
+    assert!(
+        e.starts_with("c.txt:2:") && e.contains("malformed JSON"),
+        "{e}"
+    );
 }

@@ -1,4 +1,8 @@
 //! Mirroring a clip left/right.
+#![allow(
+    clippy::unwrap_used,
+    reason = "test code: a failed unwrap is a failed test"
+)]
 
 mod common;
 
@@ -6,9 +10,12 @@ use motion::{Kinematics, deepmimic, mirror};
 
 #[test]
 fn mirrored_walk_swaps_the_sides() {
-    let Some(shared) = common::shared_data("mirrored_walk_swaps_the_sides") else { return };
+    let Some(shared) = common::shared_data("mirrored_walk_swaps_the_sides") else {
+        return;
+    };
     let c = common::humanoid();
-    let clip = deepmimic::load_clip(&shared.join("deepmimic/motions/humanoid3d_walk.txt"), &c).unwrap();
+    let clip =
+        deepmimic::load_clip(&shared.join("deepmimic/motions/humanoid3d_walk.txt"), &c).unwrap();
     let m = mirror::mirror_clip(&c, &clip).unwrap();
     let (mut a, mut b) = (Kinematics::new(&c), Kinematics::new(&c));
     let flip = |v: glam::Vec3| glam::Vec3::new(v.x, v.y, -v.z);
@@ -17,10 +24,12 @@ fn mirrored_walk_swaps_the_sides() {
         b.compute(&c, &m.frames()[i]);
         for &(r, l) in &c.mirror_pairs {
             // The mirrored left foot is where the right foot was, reflected in z.
-            let d = (b.world_from_body[l].translation - flip(a.world_from_body[r].translation)).length();
+            let d = (b.world_from_body[l].translation - flip(a.world_from_body[r].translation))
+                .length();
             assert!(d < 1e-5, "frame {i}: {} off by {d}", c.joints[l].name);
         }
-        let d = (b.world_from_body[0].translation - flip(a.world_from_body[0].translation)).length();
+        let d =
+            (b.world_from_body[0].translation - flip(a.world_from_body[0].translation)).length();
         assert!(d < 1e-5);
     }
     // Mirroring twice gives the clip back.

@@ -3,6 +3,10 @@
 //! properties: feet within 3 cm of the ground at their lowest, the root advancing in the
 //! direction the character faces, small bone-direction errors on the spherical joints, and the
 //! metre-scaled copy of the take giving the same clip.
+#![allow(
+    clippy::unwrap_used,
+    reason = "test code: a failed unwrap is a failed test"
+)]
 
 mod common;
 
@@ -12,7 +16,9 @@ use motion::{JointKind, Kinematics};
 
 #[test]
 fn cmu_walk_retargets_onto_the_humanoid() {
-    let Some(shared) = common::shared_data("cmu_walk_retargets_onto_the_humanoid") else { return };
+    let Some(shared) = common::shared_data("cmu_walk_retargets_onto_the_humanoid") else {
+        return;
+    };
     let c = common::humanoid();
     let bvh = Bvh::load(&shared.join("bvh/cmu_131_01_walk.bvh")).unwrap();
     assert_eq!(bvh.frames.len(), 994);
@@ -20,7 +26,11 @@ fn cmu_walk_retargets_onto_the_humanoid() {
     let map = JointMap::auto(&c, &bvh).unwrap();
     // The plain CMU names of this take: every humanoid joint finds its counterpart.
     assert_eq!(map.pairs.len(), 15);
-    let name = |j: &str| bvh.joints[map.bvh_joint(c.joint_index(j).unwrap()).unwrap()].name.as_str();
+    let name = |j: &str| {
+        bvh.joints[map.bvh_joint(c.joint_index(j).unwrap()).unwrap()]
+            .name
+            .as_str()
+    };
     assert_eq!(name("root"), "Hips");
     assert_eq!(name("right_knee"), "RightKnee");
     assert_eq!(name("left_shoulder"), "LeftShoulder");
@@ -32,10 +42,24 @@ fn cmu_walk_retargets_onto_the_humanoid() {
 
     // Feet: each foot's lowest point over the take within 3 cm of the ground.
     for foot in &out.report.feet {
-        assert!(foot.lowest_m.abs() <= 0.03, "{} lowest at {} m", foot.joint, foot.lowest_m);
-        assert!(foot.contact_fraction > 0.2, "{} is in contact only {:.0}% of the time", foot.joint, foot.contact_fraction * 100.0);
+        assert!(
+            foot.lowest_m.abs() <= 0.03,
+            "{} lowest at {} m",
+            foot.joint,
+            foot.lowest_m
+        );
+        assert!(
+            foot.contact_fraction > 0.2,
+            "{} is in contact only {:.0}% of the time",
+            foot.joint,
+            foot.contact_fraction * 100.0
+        );
     }
-    assert!(out.report.penetration_m < 0.03, "penetration {}", out.report.penetration_m);
+    assert!(
+        out.report.penetration_m < 0.03,
+        "penetration {}",
+        out.report.penetration_m
+    );
 
     // The root advances along the direction the character faces at the start (+x after
     // alignment), at a walking pace.
@@ -43,7 +67,10 @@ fn cmu_walk_retargets_onto_the_humanoid() {
     let last = clip.frames().last().unwrap().root_pos_m;
     let facing = clip.frames()[0].root_rot * glam::Vec3::X;
     let advance = (last - first).dot(glam::Vec3::new(facing.x, 0.0, facing.z).normalize_or_zero());
-    assert!(advance > 1.5, "the root advanced only {advance} m along its facing");
+    assert!(
+        advance > 1.5,
+        "the root advanced only {advance} m along its facing"
+    );
     assert!(first.x.abs() < 1e-5 && first.z.abs() < 1e-5);
     // Standing height: the root is about a leg length above the ground (0.83 m leg + foot).
     assert!((0.75..1.0).contains(&first.y), "root height {}", first.y);
@@ -52,8 +79,17 @@ fn cmu_walk_retargets_onto_the_humanoid() {
     // only the part of their rotation that is not about the hinge.
     for e in &out.report.joint_errors {
         let kind = c.joints[c.joint_index(&e.joint).unwrap()].kind;
-        let limit = if kind == JointKind::Revolute { 35.0 } else { 1.0 };
-        assert!(e.mean_deg < limit && e.mean_deg.is_finite(), "{} mean error {} deg", e.joint, e.mean_deg);
+        let limit = if kind == JointKind::Revolute {
+            35.0
+        } else {
+            1.0
+        };
+        assert!(
+            e.mean_deg < limit && e.mean_deg.is_finite(),
+            "{} mean error {} deg",
+            e.joint,
+            e.mean_deg
+        );
     }
 
     // The same take stored in metres gives the same clip (scale is found from the legs).

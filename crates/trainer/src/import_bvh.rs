@@ -63,14 +63,22 @@ enum Loop {
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
     if args.end.is_some_and(|e| e <= args.start) {
-        bail!("--end ({}) must be after --start ({})", args.end.unwrap_or_default(), args.start);
+        bail!(
+            "--end ({}) must be after --start ({})",
+            args.end.unwrap_or_default(),
+            args.start
+        );
     }
-    let character = crate::paths::load_character(args.character.as_deref(), args.controller.as_deref())?;
+    let character =
+        crate::paths::load_character(args.character.as_deref(), args.controller.as_deref())?;
     let bvh = Bvh::load(&args.bvh)?;
     let map = if args.map == "auto" {
         let map = JointMap::auto(&character, &bvh)
             .with_context(|| format!("guessing a joint map for {}", args.bvh.display()))?;
-        println!("joint map guessed from {} names:", map.scheme.unwrap_or("common"));
+        println!(
+            "joint map guessed from {} names:",
+            map.scheme.unwrap_or("common")
+        );
         print!("{}", map.to_toml(&character, &bvh));
         map
     } else {

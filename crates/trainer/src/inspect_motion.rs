@@ -19,7 +19,8 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: &Args) -> Result<()> {
-    let character = crate::paths::load_character(args.character.as_deref(), args.controller.as_deref())?;
+    let character =
+        crate::paths::load_character(args.character.as_deref(), args.controller.as_deref())?;
     let clip = motion::deepmimic::load_clip(&args.clip, &character)?;
     println!("{} (character {})", args.clip.display(), character.name);
     print!("{}", motion::inspect::inspect(&character, &clip));

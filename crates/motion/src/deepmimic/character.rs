@@ -189,7 +189,13 @@ pub fn parse_character(
     for (i, jd) in file.skeleton.joints.iter().enumerate() {
         let at = format!("Skeleton.Joints[{i}] ({})", jd.name);
         if jd.id != i as i64 {
-            return Err(bad(format!("{at}.ID"), format!("expected ID {i} (joints are listed in ID order), found {}", jd.id)));
+            return Err(bad(
+                format!("{at}.ID"),
+                format!(
+                    "expected ID {i} (joints are listed in ID order), found {}",
+                    jd.id
+                ),
+            ));
         }
         let kind = match jd.kind.as_str() {
             "none" => JointKind::Free,
@@ -197,23 +203,51 @@ pub fn parse_character(
             "revolute" => JointKind::Revolute,
             "fixed" => JointKind::Fixed,
             "prismatic" | "planar" => {
-                return Err(bad(format!("{at}.Type"), format!("joint type '{}' is not supported (only none, spherical, revolute, fixed)", jd.kind)));
+                return Err(bad(
+                    format!("{at}.Type"),
+                    format!(
+                        "joint type '{}' is not supported (only none, spherical, revolute, fixed)",
+                        jd.kind
+                    ),
+                ));
             }
             other => {
-                return Err(bad(format!("{at}.Type"), format!("unknown joint type '{other}'; expected none, spherical, revolute or fixed")));
+                return Err(bad(
+                    format!("{at}.Type"),
+                    format!(
+                        "unknown joint type '{other}'; expected none, spherical, revolute or fixed"
+                    ),
+                ));
             }
         };
-        if [jd.attach_theta_x, jd.attach_theta_y, jd.attach_theta_z].iter().any(|&t| t != 0.0) {
-            return Err(bad(format!("{at}.AttachTheta*"), "rotated joint frames are not supported (AttachTheta must be 0)".into()));
+        if [jd.attach_theta_x, jd.attach_theta_y, jd.attach_theta_z]
+            .iter()
+            .any(|&t| t != 0.0)
+        {
+            return Err(bad(
+                format!("{at}.AttachTheta*"),
+                "rotated joint frames are not supported (AttachTheta must be 0)".into(),
+            ));
         }
-        if jd.force_lim.is_some_and(|f| f.is_finite() && !matches!(kind, JointKind::Free | JointKind::Fixed)) {
-            return Err(bad(format!("{at}.ForceLim"), "ForceLim applies to prismatic/planar joints, which are not supported".into()));
+        if jd
+            .force_lim
+            .is_some_and(|f| f.is_finite() && !matches!(kind, JointKind::Free | JointKind::Fixed))
+        {
+            return Err(bad(
+                format!("{at}.ForceLim"),
+                "ForceLim applies to prismatic/planar joints, which are not supported".into(),
+            ));
         }
         let parent = match (jd.parent, i) {
             (-1, 0) => None,
             (p, _) if p >= 0 && (p as usize) < i => Some(p as usize),
             (p, _) => {
-                return Err(bad(format!("{at}.Parent"), format!("parent {p} must be -1 for joint 0 and an earlier joint's ID otherwise")));
+                return Err(bad(
+                    format!("{at}.Parent"),
+                    format!(
+                        "parent {p} must be -1 for joint 0 and an earlier joint's ID otherwise"
+                    ),
+                ));
             }
         };
         let pairs = [
@@ -231,7 +265,10 @@ pub fn parse_character(
                     3 => pairs.iter().map(|&[l, h]| [l as f32, h as f32]).collect(),
                     0 => Vec::new(),
                     _ => {
-                        return Err(bad(format!("{at}.LimLow*/LimHigh*"), "a spherical joint needs limits on all three axes or on none".into()));
+                        return Err(bad(
+                            format!("{at}.LimLow*/LimHigh*"),
+                            "a spherical joint needs limits on all three axes or on none".into(),
+                        ));
                     }
                 }
             }
@@ -261,27 +298,62 @@ pub fn parse_character(
     }
 
     if file.body_defs.len() != joints.len() {
-        return Err(bad("BodyDefs".into(), format!("expected one body per joint ({}), found {}", joints.len(), file.body_defs.len())));
+        return Err(bad(
+            "BodyDefs".into(),
+            format!(
+                "expected one body per joint ({}), found {}",
+                joints.len(),
+                file.body_defs.len()
+            ),
+        ));
     }
     let mut bodies = Vec::with_capacity(joints.len());
     for (i, bd) in file.body_defs.iter().enumerate() {
         let at = format!("BodyDefs[{i}] ({})", bd.name);
         if bd.id != i as i64 {
-            return Err(bad(format!("{at}.ID"), format!("expected ID {i}, found {}", bd.id)));
+            return Err(bad(
+                format!("{at}.ID"),
+                format!("expected ID {i}, found {}", bd.id),
+            ));
         }
-        if [bd.attach_theta_x, bd.attach_theta_y, bd.attach_theta_z].iter().any(|&t| t != 0.0) {
-            return Err(bad(format!("{at}.AttachTheta*"), "rotated bodies are not supported (AttachTheta must be 0)".into()));
+        if [bd.attach_theta_x, bd.attach_theta_y, bd.attach_theta_z]
+            .iter()
+            .any(|&t| t != 0.0)
+        {
+            return Err(bad(
+                format!("{at}.AttachTheta*"),
+                "rotated bodies are not supported (AttachTheta must be 0)".into(),
+            ));
         }
         if bd.col_group != 1 && bd.col_group != -1 {
-            return Err(bad(format!("{at}.ColGroup"), format!("only ColGroup 1 or -1 (collide with everything) is supported, found {}", bd.col_group)));
+            return Err(bad(
+                format!("{at}.ColGroup"),
+                format!(
+                    "only ColGroup 1 or -1 (collide with everything) is supported, found {}",
+                    bd.col_group
+                ),
+            ));
         }
         let shape = match bd.shape.as_str() {
-            "sphere" => Shape::Sphere { radius_m: (bd.param0 / 2.0) as f32 },
-            "capsule" => Shape::Capsule { radius_m: (bd.param0 / 2.0) as f32, length_m: bd.param1 as f32 },
-            "cylinder" => Shape::Cylinder { radius_m: (bd.param0 / 2.0) as f32, length_m: bd.param1 as f32 },
-            "box" => Shape::Box { size_m: Vec3::new(bd.param0 as f32, bd.param1 as f32, bd.param2 as f32) },
+            "sphere" => Shape::Sphere {
+                radius_m: (bd.param0 / 2.0) as f32,
+            },
+            "capsule" => Shape::Capsule {
+                radius_m: (bd.param0 / 2.0) as f32,
+                length_m: bd.param1 as f32,
+            },
+            "cylinder" => Shape::Cylinder {
+                radius_m: (bd.param0 / 2.0) as f32,
+                length_m: bd.param1 as f32,
+            },
+            "box" => Shape::Box {
+                size_m: Vec3::new(bd.param0 as f32, bd.param1 as f32, bd.param2 as f32),
+            },
             other => {
-                return Err(bad(format!("{at}.Shape"), format!("unknown shape '{other}'; expected sphere, capsule, cylinder or box")));
+                return Err(bad(
+                    format!("{at}.Shape"),
+                    format!("unknown shape '{other}'; expected sphere, capsule, cylinder or box"),
+                ));
             }
         };
         bodies.push(Body {
@@ -289,49 +361,91 @@ pub fn parse_character(
             offset_m: Vec3::new(bd.attach_x as f32, bd.attach_y as f32, bd.attach_z as f32),
             mass_kg: bd.mass as f32,
             fall_contact: bd.enable_fall_contact != 0,
-            color_rgba: [bd.color_r as f32, bd.color_g as f32, bd.color_b as f32, bd.color_a as f32],
+            color_rgba: [
+                bd.color_r as f32,
+                bd.color_g as f32,
+                bd.color_b as f32,
+                bd.color_a as f32,
+            ],
         });
     }
 
     // PD gains.
     let cbad = |field: String, msg: String| Error::invalid(ctrl_source, field, msg);
-    if let Some(rate) = ctrl.query_rate {
-        if rate != 30.0 {
-            return Err(cbad("QueryRate".into(), format!("only the default control rate of 30 Hz is read from controller files, found {rate}; set the rate in the run configuration")));
-        }
+    if let Some(rate) = ctrl.query_rate.filter(|&r| r != 30.0) {
+        return Err(cbad(
+            "QueryRate".into(),
+            format!(
+                "only the default control rate of 30 Hz is read from controller files, found {rate}; set the rate in the run configuration"
+            ),
+        ));
     }
-    let _ = (ctrl.enable_phase_input, ctrl.record_world_root_pos, ctrl.record_world_root_rot);
+    let _ = (
+        ctrl.enable_phase_input,
+        ctrl.record_world_root_pos,
+        ctrl.record_world_root_rot,
+    );
     if ctrl.pd_controllers.len() != joints.len() {
-        return Err(cbad("PDControllers".into(), format!("expected one entry per joint ({}), found {}", joints.len(), ctrl.pd_controllers.len())));
+        return Err(cbad(
+            "PDControllers".into(),
+            format!(
+                "expected one entry per joint ({}), found {}",
+                joints.len(),
+                ctrl.pd_controllers.len()
+            ),
+        ));
     }
     for (i, pd) in ctrl.pd_controllers.iter().enumerate() {
         let at = format!("PDControllers[{i}] ({})", pd.name);
         let j = &mut joints[i];
         if pd.id != i as i64 || pd.name != j.name {
-            return Err(cbad(at, format!("expected joint {i} ('{}'), found ID {} '{}'", j.name, pd.id, pd.name)));
+            return Err(cbad(
+                at,
+                format!(
+                    "expected joint {i} ('{}'), found ID {} '{}'",
+                    j.name, pd.id, pd.name
+                ),
+            ));
         }
         if pd.use_world_coord != 0 {
-            return Err(cbad(format!("{at}.UseWorldCoord"), "world-frame PD targets are not supported".into()));
+            return Err(cbad(
+                format!("{at}.UseWorldCoord"),
+                "world-frame PD targets are not supported".into(),
+            ));
         }
         if pd.target_theta0 != 0.0 {
-            return Err(cbad(format!("{at}.TargetTheta0"), "non-zero initial PD targets are not supported".into()));
+            return Err(cbad(
+                format!("{at}.TargetTheta0"),
+                "non-zero initial PD targets are not supported".into(),
+            ));
         }
         j.kp_nm_per_rad = pd.kp as f32;
         j.kd_nm_s_per_rad = pd.kd as f32;
     }
 
     let mirror_pairs = match (&ctrl.right_joints, &ctrl.left_joints) {
-        (Some(r), Some(l)) if r.len() == l.len() => r.iter().copied().zip(l.iter().copied()).collect(),
+        (Some(r), Some(l)) if r.len() == l.len() => {
+            r.iter().copied().zip(l.iter().copied()).collect()
+        }
         (None, None) => Character::mirror_pairs_from_names(&joints),
         _ => {
-            return Err(cbad("RightJoints/LeftJoints".into(), "both lists must be given, with the same length".into()));
+            return Err(cbad(
+                "RightJoints/LeftJoints".into(),
+                "both lists must be given, with the same length".into(),
+            ));
         }
     };
 
-    let name = Path::new(char_source)
-        .file_stem()
-        .map_or_else(|| "character".to_owned(), |s| s.to_string_lossy().into_owned());
-    let character = Character { name, joints, bodies, mirror_pairs };
+    let name = Path::new(char_source).file_stem().map_or_else(
+        || "character".to_owned(),
+        |s| s.to_string_lossy().into_owned(),
+    );
+    let character = Character {
+        name,
+        joints,
+        bodies,
+        mirror_pairs,
+    };
     character.validate(char_source)?;
     Ok(character)
 }

@@ -68,10 +68,18 @@ pub fn parse_clip(text: &str, source: &str, character: &Character) -> Result<Mot
         "wrap" => LoopMode::Wrap,
         "none" => LoopMode::Clamp,
         "mirror" => {
-            return Err(Error::invalid(source, "Loop", "Loop \"mirror\" (v2018) is not supported; use \"wrap\" or \"none\""));
+            return Err(Error::invalid(
+                source,
+                "Loop",
+                "Loop \"mirror\" (v2018) is not supported; use \"wrap\" or \"none\"",
+            ));
         }
         other => {
-            return Err(Error::invalid(source, "Loop", format!("expected \"wrap\" or \"none\", found \"{other}\"")));
+            return Err(Error::invalid(
+                source,
+                "Loop",
+                format!("expected \"wrap\" or \"none\", found \"{other}\""),
+            ));
         }
     };
     if file.frames.is_empty() {
@@ -93,8 +101,15 @@ pub fn parse_clip(text: &str, source: &str, character: &Character) -> Result<Mot
                 ),
             ));
         }
-        if let Some(k) = values.iter().position(|v| !v.is_finite() || !(v.abs() < f64::from(f32::MAX))) {
-            return Err(Error::invalid(source, format!("frame {i}, value {k}"), format!("expected a finite number, found {}", values[k])));
+        if let Some(k) = values
+            .iter()
+            .position(|v| !v.is_finite() || v.abs() >= f64::from(f32::MAX))
+        {
+            return Err(Error::invalid(
+                source,
+                format!("frame {i}, value {k}"),
+                format!("expected a finite number, found {}", values[k]),
+            ));
         }
         dts.push(values[0]);
         frames.push(pose_from_values(&values[1..], character, source, i)?);
@@ -102,22 +117,40 @@ pub fn parse_clip(text: &str, source: &str, character: &Character) -> Result<Mot
     let lists = match (file.right_joints, file.left_joints) {
         (Some(r), Some(l)) => {
             if r.len() != l.len() || r.iter().chain(&l).any(|&j| j >= character.num_joints()) {
-                return Err(Error::invalid(source, "RightJoints/LeftJoints", format!("expected two lists of equal length with joint indices below {}", character.num_joints())));
+                return Err(Error::invalid(
+                    source,
+                    "RightJoints/LeftJoints",
+                    format!(
+                        "expected two lists of equal length with joint indices below {}",
+                        character.num_joints()
+                    ),
+                ));
             }
             Some((r, l))
         }
         (None, None) => None,
-        _ => return Err(Error::invalid(source, "RightJoints/LeftJoints", "give both lists or neither")),
+        _ => {
+            return Err(Error::invalid(
+                source,
+                "RightJoints/LeftJoints",
+                "give both lists or neither",
+            ));
+        }
     };
     Ok(MotionClip::new(
         source,
         loop_mode,
         frames,
         dts,
-        file.vel_filter_cutoff.unwrap_or(DEFAULT_VEL_FILTER_CUTOFF_HZ),
+        file.vel_filter_cutoff
+            .unwrap_or(DEFAULT_VEL_FILTER_CUTOFF_HZ),
     )?
     .with_joint_lists(lists)
-    .with_cycle_sync([file.cycle_sync_root_pos, file.cycle_sync_root_rot, file.cycle_sync_root_height]))
+    .with_cycle_sync([
+        file.cycle_sync_root_pos,
+        file.cycle_sync_root_rot,
+        file.cycle_sync_root_height,
+    ]))
 }
 
 fn pose_from_values(v: &[f64], character: &Character, source: &str, frame: usize) -> Result<Pose> {
@@ -174,24 +207,54 @@ pub(crate) fn pose_values(pose: &Pose, out: &mut Vec<f32>) {
 /// The clip as DeepMimic motion JSON. Numbers are written in their shortest exact form, so
 /// reading the text back gives an identical clip.
 pub fn clip_to_json_string(clip: &MotionClip, format: ClipFormat) -> String {
-    let nl = if format == ClipFormat::Pretty { "\n" } else { "" };
-    let sp = if format == ClipFormat::Pretty { " " } else { "" };
+    let nl = if format == ClipFormat::Pretty {
+        "\n"
+    } else {
+        ""
+    };
+    let sp = if format == ClipFormat::Pretty {
+        " "
+    } else {
+        ""
+    };
     let mut s = String::new();
-    let _ = write!(s, "{{{nl}\"Loop\":{sp}\"{}\",{nl}", clip.loop_mode().as_str());
+    let _ = write!(
+        s,
+        "{{{nl}\"Loop\":{sp}\"{}\",{nl}",
+        clip.loop_mode().as_str()
+    );
     if clip.vel_filter_cutoff_hz() != DEFAULT_VEL_FILTER_CUTOFF_HZ {
-        let _ = write!(s, "\"VelFilterCutoff\":{sp}{},{nl}", clip.vel_filter_cutoff_hz());
+        let _ = write!(
+            s,
+            "\"VelFilterCutoff\":{sp}{},{nl}",
+            clip.vel_filter_cutoff_hz()
+        );
     }
-    for (key, value) in ["CycleSyncRootPos", "CycleSyncRootRot", "CycleSyncRootHeight"]
-        .iter()
-        .zip(clip.cycle_sync())
+    for (key, value) in [
+        "CycleSyncRootPos",
+        "CycleSyncRootRot",
+        "CycleSyncRootHeight",
+    ]
+    .iter()
+    .zip(clip.cycle_sync())
     {
         if let Some(v) = value {
             let _ = write!(s, "\"{key}\":{sp}{v},{nl}");
         }
     }
     if let Some((r, l)) = clip.joint_lists() {
-        let list = |v: &[usize]| v.iter().map(ToString::to_string).collect::<Vec<_>>().join(&format!(",{sp}"));
-        let _ = write!(s, "\"RightJoints\":{sp}[{}],{nl}\"LeftJoints\":{sp}[{}],{nl}", list(r), list(l));
+        let list = |v: &[usize]| {
+            v.iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join(&format!(",{sp}"))
+        };
+        let _ = write!(
+            s,
+            "\"RightJoints\":{sp}[{}],{nl}\"LeftJoints\":{sp}[{}],{nl}",
+            list(r),
+            list(l)
+        );
     }
     let _ = write!(s, "\"Frames\":{nl}[{nl}");
     let mut values = Vec::new();

@@ -51,15 +51,26 @@ impl JointMap {
         let mut pairs = Vec::new();
         for (char_name, bvh_name) in &file.joints {
             let c = character.joint_index(char_name).ok_or_else(|| {
-                Error::invalid(source, format!("joints.{char_name}"), format!("the character has no joint '{char_name}'"))
+                Error::invalid(
+                    source,
+                    format!("joints.{char_name}"),
+                    format!("the character has no joint '{char_name}'"),
+                )
             })?;
             let b = bvh.joint_index(bvh_name).ok_or_else(|| {
-                Error::invalid(source, format!("joints.{char_name}"), format!("the BVH has no joint '{bvh_name}'"))
+                Error::invalid(
+                    source,
+                    format!("joints.{char_name}"),
+                    format!("the BVH has no joint '{bvh_name}'"),
+                )
             })?;
             pairs.push((c, b));
         }
         pairs.sort_unstable();
-        let map = Self { pairs, scheme: None };
+        let map = Self {
+            pairs,
+            scheme: None,
+        };
         map.check(source, character)?;
         Ok(map)
     }
@@ -71,7 +82,10 @@ impl JointMap {
     pub fn auto(character: &Character, bvh: &Bvh) -> Result<Self> {
         let norm = |s: &str| -> String {
             let s = s.rsplit(':').next().unwrap_or(s);
-            s.chars().filter(|c| c.is_alphanumeric()).flat_map(char::to_lowercase).collect()
+            s.chars()
+                .filter(|c| c.is_alphanumeric())
+                .flat_map(char::to_lowercase)
+                .collect()
         };
         let names: Vec<String> = bvh.joints.iter().map(|j| norm(&j.name)).collect();
         let find = |cands: &[&str]| cands.iter().find_map(|c| names.iter().position(|n| n == c));
@@ -95,7 +109,9 @@ impl JointMap {
             };
             let cands: Vec<String> = match base {
                 "root" => ["hips", "hip", "pelvis", "root"].map(String::from).to_vec(),
-                "chest" => ["spine2", "chest2", "spine1", "chest", "spine", "upperchest"].map(String::from).to_vec(),
+                "chest" => ["spine2", "chest2", "spine1", "chest", "spine", "upperchest"]
+                    .map(String::from)
+                    .to_vec(),
                 "neck" => ["lowerneck", "neck", "neck1"].map(String::from).to_vec(),
                 "hip" => s(&["upleg", "thigh", "upperleg", "hip"]),
                 "knee" => s(&["leg", "knee", "shin", "lowerleg", "calf"]),
@@ -106,14 +122,22 @@ impl JointMap {
                 "wrist" => s(&["wrist", "hand"]),
                 _ => Vec::new(),
             };
-            let cands: Vec<&str> = cands.iter().map(String::as_str).filter(|c| !c.is_empty()).collect();
+            let cands: Vec<&str> = cands
+                .iter()
+                .map(String::as_str)
+                .filter(|c| !c.is_empty())
+                .collect();
             if let Some(b) = find(&cands) {
                 pairs.push((ci, b));
             }
         }
         let map = Self {
             pairs,
-            scheme: Some(if upleg_style { "Mixamo / CMU (UpLeg, Arm)" } else { "plain / CMU (Hip, Knee, Ankle)" }),
+            scheme: Some(if upleg_style {
+                "Mixamo / CMU (UpLeg, Arm)"
+            } else {
+                "plain / CMU (Hip, Knee, Ankle)"
+            }),
         };
         map.check("--map auto", character)?;
         Ok(map)
@@ -122,20 +146,43 @@ impl JointMap {
     /// Requires the root and both legs (hip, knee, ankle) to be mapped and no BVH joint to be
     /// used twice.
     fn check(&self, source: &str, character: &Character) -> Result<()> {
-        for need in ["root", "right_hip", "right_knee", "right_ankle", "left_hip", "left_knee", "left_ankle"] {
-            if let Some(j) = character.joint_index(need) {
-                if self.bvh_joint(j).is_none() {
-                    return Err(Error::invalid(source, format!("joints.{need}"), format!("'{need}' must be mapped (the root and both legs are required for scaling and grounding)")));
-                }
+        for need in [
+            "root",
+            "right_hip",
+            "right_knee",
+            "right_ankle",
+            "left_hip",
+            "left_knee",
+            "left_ankle",
+        ] {
+            if character
+                .joint_index(need)
+                .is_some_and(|j| self.bvh_joint(j).is_none())
+            {
+                return Err(Error::invalid(
+                    source,
+                    format!("joints.{need}"),
+                    format!(
+                        "'{need}' must be mapped (the root and both legs are required for scaling and grounding)"
+                    ),
+                ));
             }
         }
         if self.bvh_joint(0).is_none() {
-            return Err(Error::invalid(source, "joints", "the character's root must be mapped"));
+            return Err(Error::invalid(
+                source,
+                "joints",
+                "the character's root must be mapped",
+            ));
         }
         let mut seen: Vec<usize> = self.pairs.iter().map(|p| p.1).collect();
         seen.sort_unstable();
         if seen.windows(2).any(|w| w[0] == w[1]) {
-            return Err(Error::invalid(source, "joints", "a BVH joint is mapped to two character joints"));
+            return Err(Error::invalid(
+                source,
+                "joints",
+                "a BVH joint is mapped to two character joints",
+            ));
         }
         Ok(())
     }
@@ -144,8 +191,87 @@ impl JointMap {
     pub fn to_toml(&self, character: &Character, bvh: &Bvh) -> String {
         let mut s = String::from("[joints]\n");
         for &(c, b) in &self.pairs {
-            s.push_str(&format!("{} = \"{}\"\n", character.joints[c].name, bvh.joints[b].name));
+            s.push_str(&format!(
+                "{} = \"{}\"\n",
+                character.joints[c].name, bvh.joints[b].name
+            ));
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A Mixamo-style hierarchy (names only matter here; one frame of zeros).
+    fn mixamo() -> Bvh {
+        let names = [
+            ("mixamorig:Hips", None),
+            ("mixamorig:Spine", Some(0)),
+            ("mixamorig:Spine1", Some(1)),
+            ("mixamorig:Spine2", Some(2)),
+            ("mixamorig:Neck", Some(3)),
+            ("mixamorig:Head", Some(4)),
+            ("mixamorig:RightShoulder", Some(3)),
+            ("mixamorig:RightArm", Some(6)),
+            ("mixamorig:RightForeArm", Some(7)),
+            ("mixamorig:RightHand", Some(8)),
+            ("mixamorig:LeftShoulder", Some(3)),
+            ("mixamorig:LeftArm", Some(10)),
+            ("mixamorig:LeftForeArm", Some(11)),
+            ("mixamorig:LeftHand", Some(12)),
+            ("mixamorig:RightUpLeg", Some(0)),
+            ("mixamorig:RightLeg", Some(14)),
+            ("mixamorig:RightFoot", Some(15)),
+            ("mixamorig:LeftUpLeg", Some(0)),
+            ("mixamorig:LeftLeg", Some(17)),
+            ("mixamorig:LeftFoot", Some(18)),
+        ];
+        let joints = names
+            .iter()
+            .enumerate()
+            .map(|(i, (n, p))| crate::bvh::BvhJoint {
+                name: (*n).to_owned(),
+                parent: *p,
+                offset: glam::Vec3::ZERO,
+                channels: Vec::new(),
+                first_channel: i,
+                end_site: None,
+            })
+            .collect();
+        Bvh {
+            joints,
+            frame_time_secs: 1.0 / 30.0,
+            frames: vec![Vec::new()],
+        }
+    }
+
+    #[test]
+    fn auto_map_understands_mixamo_names() {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../data/characters/humanoid3d.toml"
+        ))
+        .unwrap();
+        let c = crate::character_toml::parse(&text, "humanoid3d.toml").unwrap();
+        let bvh = mixamo();
+        let map = JointMap::auto(&c, &bvh).unwrap();
+        let got = |j: &str| {
+            bvh.joints[map.bvh_joint(c.joint_index(j).unwrap()).unwrap()]
+                .name
+                .clone()
+        };
+        // Mixamo's "Shoulder" is the clavicle; the humanoid's shoulder is Mixamo's "Arm".
+        assert_eq!(got("right_shoulder"), "mixamorig:RightArm");
+        assert_eq!(got("left_elbow"), "mixamorig:LeftForeArm");
+        assert_eq!(got("right_wrist"), "mixamorig:RightHand");
+        assert_eq!(got("left_hip"), "mixamorig:LeftUpLeg");
+        assert_eq!(got("left_knee"), "mixamorig:LeftLeg");
+        assert_eq!(got("right_ankle"), "mixamorig:RightFoot");
+        assert_eq!(got("chest"), "mixamorig:Spine2");
+        assert_eq!(got("neck"), "mixamorig:Neck");
+        assert_eq!(got("root"), "mixamorig:Hips");
+        assert_eq!(map.pairs.len(), 15);
     }
 }

@@ -90,12 +90,24 @@ struct Bone {
 }
 
 /// The character-side bone directions of joint `j`: (primary, secondary) in the rest pose.
-fn char_bone(character: &Character, map: &JointMap, children: &[Vec<usize>], j: usize) -> (Vec3, Option<Vec3>) {
-    let mapped: Vec<usize> = children[j].iter().copied().filter(|&c| map.bvh_joint(c).is_some()).collect();
+fn char_bone(
+    character: &Character,
+    map: &JointMap,
+    children: &[Vec<usize>],
+    j: usize,
+) -> (Vec3, Option<Vec3>) {
+    let mapped: Vec<usize> = children[j]
+        .iter()
+        .copied()
+        .filter(|&c| map.bvh_joint(c).is_some())
+        .collect();
     match mapped.as_slice() {
         [] => (character.bodies[j].offset_m, None),
         [c] => (character.joints[*c].offset_m, None),
-        [c, d] => (character.joints[*c].offset_m, Some(character.joints[*d].offset_m)),
+        [c, d] => (
+            character.joints[*c].offset_m,
+            Some(character.joints[*d].offset_m),
+        ),
         [c, d, e, ..] => (
             character.joints[*c].offset_m,
             Some(character.joints[*d].offset_m - character.joints[*e].offset_m),
@@ -114,7 +126,10 @@ fn bvh_bone(
     j: usize,
 ) -> (Vec3, Option<Vec3>) {
     let b = map.bvh_joint(j).unwrap_or(0);
-    let mapped: Vec<usize> = children[j].iter().filter_map(|&c| map.bvh_joint(c)).collect();
+    let mapped: Vec<usize> = children[j]
+        .iter()
+        .filter_map(|&c| map.bvh_joint(c))
+        .collect();
     let to = |target: usize| conv * (rest[target] - rest[b]);
     match mapped.as_slice() {
         [] => {
@@ -138,19 +153,36 @@ fn leg_length(chain: [Vec3; 3]) -> f32 {
 }
 
 /// Retargets `bvh` onto `character` with `map`.
-pub fn retarget(character: &Character, bvh: &Bvh, map: &JointMap, opts: &RetargetOptions) -> Result<Retargeted> {
+pub fn retarget(
+    character: &Character,
+    bvh: &Bvh,
+    map: &JointMap,
+    opts: &RetargetOptions,
+) -> Result<Retargeted> {
     let src = "retarget";
     if !(opts.fps > 0.0 && opts.fps.is_finite()) {
-        return Err(Error::invalid(src, "fps", format!("expected a positive frame rate, found {}", opts.fps)));
+        return Err(Error::invalid(
+            src,
+            "fps",
+            format!("expected a positive frame rate, found {}", opts.fps),
+        ));
     }
     let idx = |name: &str| {
         character.joint_index(name).ok_or_else(|| {
-            Error::invalid(src, "character", format!("retargeting needs a joint named '{name}'"))
+            Error::invalid(
+                src,
+                "character",
+                format!("retargeting needs a joint named '{name}'"),
+            )
         })
     };
     let legs = ["hip", "knee", "ankle"];
     let side = |s: &str| -> Result<[usize; 3]> {
-        Ok([idx(&format!("{s}_{}", legs[0]))?, idx(&format!("{s}_{}", legs[1]))?, idx(&format!("{s}_{}", legs[2]))?])
+        Ok([
+            idx(&format!("{s}_{}", legs[0]))?,
+            idx(&format!("{s}_{}", legs[1]))?,
+            idx(&format!("{s}_{}", legs[2]))?,
+        ])
     };
     let (right, left) = (side("right")?, side("left")?);
     let bj = |j: usize| map.bvh_joint(j).unwrap_or(0);
@@ -164,7 +196,13 @@ pub fn retarget(character: &Character, bvh: &Bvh, map: &JointMap, opts: &Retarge
     let left_dir = rest[bj(left[0])] - rest[bj(right[0])];
     let left_dir = (left_dir - up * left_dir.dot(up))
         .try_normalize()
-        .ok_or_else(|| Error::invalid(src, "BVH rest pose", "the left and right hips coincide; cannot tell the facing direction"))?;
+        .ok_or_else(|| {
+            Error::invalid(
+                src,
+                "BVH rest pose",
+                "the left and right hips coincide; cannot tell the facing direction",
+            )
+        })?;
     let forward = left_dir.cross(up);
     let conv = rotation_between_frames(up, forward, Vec3::Y, Vec3::X);
 
@@ -177,8 +215,12 @@ pub fn retarget(character: &Character, bvh: &Bvh, map: &JointMap, opts: &Retarge
         ids.map(|j| k.world_from_joint[j].translation)
     };
     let char_leg = 0.5 * (leg_length(char_chain(right)) + leg_length(char_chain(left)));
-    if !(bvh_leg > 0.0) {
-        return Err(Error::invalid(src, "BVH rest pose", "the BVH legs have zero length"));
+    if bvh_leg.is_nan() || bvh_leg <= 0.0 {
+        return Err(Error::invalid(
+            src,
+            "BVH rest pose",
+            "the BVH legs have zero length",
+        ));
     }
     let scale = char_leg / bvh_leg;
 
@@ -194,18 +236,28 @@ pub fn retarget(character: &Character, bvh: &Bvh, map: &JointMap, opts: &Retarge
                 (Some(cs), Some(bs)) => rotation_between_frames(cp, cs, bp, bs),
                 _ => rotation_between(cp, bp),
             };
-            Bone { joint: j, bvh: b, rest_align, char_dir: cp, bvh_dir: bp }
+            Bone {
+                joint: j,
+                bvh: b,
+                rest_align,
+                char_dir: cp,
+                bvh_dir: bp,
+            }
         })
         .collect();
 
     // Frame range.
     let n_bvh = bvh.frames.len();
     let first = ((opts.start_secs / bvh.frame_time_secs).round().max(0.0) as usize).min(n_bvh - 1);
-    let last = opts
-        .end_secs
-        .map_or(n_bvh - 1, |e| ((e / bvh.frame_time_secs).round().max(0.0) as usize).min(n_bvh - 1));
+    let last = opts.end_secs.map_or(n_bvh - 1, |e| {
+        ((e / bvh.frame_time_secs).round().max(0.0) as usize).min(n_bvh - 1)
+    });
     if last <= first {
-        return Err(Error::invalid(src, "--start/--end", format!("the excerpt has fewer than 2 frames (frames {first}..={last} of {n_bvh})")));
+        return Err(Error::invalid(
+            src,
+            "--start/--end",
+            format!("the excerpt has fewer than 2 frames (frames {first}..={last} of {n_bvh})"),
+        ));
     }
 
     // Per-frame conversion.
@@ -278,13 +330,23 @@ pub fn retarget(character: &Character, bvh: &Bvh, map: &JointMap, opts: &Retarge
     let dense = MotionClip::new(src, LoopMode::Clamp, poses, dt_bvh, 0.0)?;
     let dur = dense.duration_secs();
     let dt_out = 1.0 / opts.fps;
-    let n_out = ((dur / dt_out).floor() as usize + 1).max(2);
-    let frames: Vec<Pose> = (0..n_out).map(|i| dense.sample_pose((i as f64 * dt_out).min(dur))).collect();
+    // BVH frame times are often rounded (0.0083333 for 1/120 s): allow 1% of a frame of slack
+    // so that a 2 s excerpt gives 2 s of output frames.
+    let n_out = ((dur / dt_out + 0.01).floor() as usize + 1).max(2);
+    let frames: Vec<Pose> = (0..n_out)
+        .map(|i| dense.sample_pose((i as f64 * dt_out).min(dur)))
+        .collect();
     let mut dts = vec![dt_out; n_out];
     if let Some(d) = dts.last_mut() {
         *d = 0.0;
     }
-    let clip = MotionClip::new(src, opts.loop_mode, frames, dts, crate::clip::DEFAULT_VEL_FILTER_CUTOFF_HZ)?;
+    let clip = MotionClip::new(
+        src,
+        opts.loop_mode,
+        frames,
+        dts,
+        crate::clip::DEFAULT_VEL_FILTER_CUTOFF_HZ,
+    )?;
     let joint_errors = bones
         .iter()
         .zip(&bone_err)

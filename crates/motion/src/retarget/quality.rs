@@ -60,10 +60,18 @@ impl RetargetReport {
 
 impl fmt::Display for RetargetReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "scale         {:.5} (character leg / BVH leg), BVH frames {}..={}", self.scale, self.bvh_frames.0, self.bvh_frames.1)?;
+        writeln!(
+            f,
+            "scale         {:.5} (character leg / BVH leg), BVH frames {}..={}",
+            self.scale, self.bvh_frames.0, self.bvh_frames.1
+        )?;
         writeln!(f, "bone-direction error (character vs BVH)")?;
         for e in &self.joint_errors {
-            writeln!(f, "  {:<14} <- {:<14} mean {:5.1} deg, max {:5.1} deg", e.joint, e.bvh_joint, e.mean_deg, e.max_deg)?;
+            writeln!(
+                f,
+                "  {:<14} <- {:<14} mean {:5.1} deg, max {:5.1} deg",
+                e.joint, e.bvh_joint, e.mean_deg, e.max_deg
+            )?;
         }
         writeln!(f, "feet")?;
         fmt_feet(f, &self.feet, self.penetration_m)?;

@@ -1,5 +1,9 @@
 //! Shared helpers of the motion crate's integration tests.
 #![allow(dead_code, reason = "each test file uses a different subset")]
+#![allow(
+    clippy::unwrap_used,
+    reason = "test code: a failed unwrap is a failed test"
+)]
 
 use std::path::{Path, PathBuf};
 
@@ -17,7 +21,10 @@ pub fn shared_data(test: &str) -> Option<PathBuf> {
     if dir.is_dir() {
         Some(dir)
     } else {
-        println!("SKIP {test}: {} is absent (the shared data set is not beside this checkout)", dir.display());
+        println!(
+            "SKIP {test}: {} is absent (the shared data set is not beside this checkout)",
+            dir.display()
+        );
         None
     }
 }
@@ -29,12 +36,18 @@ pub fn humanoid() -> Character {
 
 /// A fixture under tests/fixtures as JSON.
 pub fn fixture(name: &str) -> serde_json::Value {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures").join(name);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(name);
     serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
 }
 
 pub fn v3(v: &serde_json::Value) -> Vec3 {
-    Vec3::new(v[0].as_f64().unwrap() as f32, v[1].as_f64().unwrap() as f32, v[2].as_f64().unwrap() as f32)
+    Vec3::new(
+        v[0].as_f64().unwrap() as f32,
+        v[1].as_f64().unwrap() as f32,
+        v[2].as_f64().unwrap() as f32,
+    )
 }
 
 pub fn quat_xyzw(v: &serde_json::Value) -> Quat {

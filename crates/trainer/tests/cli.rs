@@ -1,0 +1,158 @@
+//! The `trainer` binary's motion commands, run as a user would.
+#![allow(
+    clippy::unwrap_used,
+    reason = "test code: a failed unwrap is a failed test"
+)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn shared(test: &str) -> Option<PathBuf> {
+    let dir = repo().join("../shared/data");
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        println!("SKIP {test}: {} is absent", dir.display());
+        None
+    }
+}
+
+fn trainer(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_trainer"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn help_lists_the_commands() {
+    let (ok, stdout, _) = trainer(&["--help"]);
+    assert!(ok);
+    assert!(
+        stdout.contains("import-bvh") && stdout.contains("inspect-motion"),
+        "{stdout}"
+    );
+    let (ok, stdout, _) = trainer(&["import-bvh", "--help"]);
+    assert!(ok);
+    for flag in ["--bvh", "--map", "--out", "--start", "--end", "--fps"] {
+        assert!(stdout.contains(flag), "{flag} missing from:\n{stdout}");
+    }
+}
+
+#[test]
+fn inspect_motion_warns_about_the_incomplete_jump_hop_cycle() {
+    let Some(shared) = shared("inspect_motion_warns_about_the_incomplete_jump_hop_cycle") else {
+        return;
+    };
+    let hop = shared.join("hmmr/jump_hop.txt");
+    let (ok, stdout, stderr) = trainer(&["inspect-motion", hop.to_str().unwrap()]);
+    assert!(ok, "{stderr}");
+    // Spec §12: 120 frames at 1/60 s, 1.983 s, the root advances +1.894 m in x.
+    assert!(stdout.contains("duration      1.98"), "{stdout}");
+    assert!(stdout.contains("(120 frames at 60.0 Hz)"), "{stdout}");
+    assert!(stdout.contains("root delta    (+1.894,"), "{stdout}");
+    assert!(stdout.contains("WARNING: not a complete cycle"), "{stdout}");
+
+    let walk = shared.join("deepmimic/motions/humanoid3d_walk.txt");
+    let (ok, stdout, stderr) = trainer(&["inspect-motion", walk.to_str().unwrap()]);
+    assert!(ok, "{stderr}");
+    // Spec §3: walk advances 1.239 m per 1.2666 s cycle.
+    assert!(stdout.contains("root delta    (+1.239,"), "{stdout}");
+    assert!(!stdout.contains("WARNING"), "{stdout}");
+    assert!(
+        stdout.contains("right_ankle") && stdout.contains("fastest joints"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn import_bvh_writes_a_clip_that_inspect_motion_reads() {
+    let Some(shared) = shared("import_bvh_writes_a_clip_that_inspect_motion_reads") else {
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("dm-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("walk.txt");
+    let map = dir.join("map.toml");
+    let bvh = shared.join("bvh/cmu_131_01_walk.bvh");
+    let (ok, stdout, stderr) = trainer(&[
+        "import-bvh",
+        "--bvh",
+        bvh.to_str().unwrap(),
+        "--map",
+        "auto",
+        "--out",
+        out.to_str().unwrap(),
+        "--start",
+        "1",
+        "--end",
+        "3",
+        "--fps",
+        "60",
+        "--save-map",
+        map.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    // The guessed map is printed, then the report.
+    assert!(stdout.contains("right_knee = \"RightKnee\""), "{stdout}");
+    assert!(
+        stdout.contains("bone-direction error") && stdout.contains("loop closure"),
+        "{stdout}"
+    );
+    // 2 s at 60 Hz: frames 0, 1/60, ..., 2 s → 121 frames.
+    assert!(stdout.contains("(121 frames at 60 Hz"), "{stdout}");
+    // The saved map is a valid map file.
+    let (ok, _, stderr) = trainer(&[
+        "import-bvh",
+        "--bvh",
+        bvh.to_str().unwrap(),
+        "--map",
+        map.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    let (ok, stdout, stderr) = trainer(&["inspect-motion", out.to_str().unwrap()]);
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("loop          none"), "{stdout}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_input_is_a_clear_error_not_a_panic() {
+    let bad = repo().join("tests/corpus/motion/frame_43_numbers.txt");
+    let (ok, _, stderr) = trainer(&["inspect-motion", bad.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(
+        stderr.starts_with("error: ")
+            && stderr.contains("frame_43_numbers.txt: frame 1: expected 44 numbers"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let (ok, _, stderr) = trainer(&["inspect-motion", "no/such/clip.txt"]);
+    assert!(
+        !ok && stderr.contains("no/such/clip.txt: cannot read"),
+        "{stderr}"
+    );
+    let bvh = repo().join("tests/corpus/bvh/valid_tiny.bvh");
+    let (ok, _, stderr) = trainer(&[
+        "import-bvh",
+        "--bvh",
+        bvh.to_str().unwrap(),
+        "--map",
+        "auto",
+        "--out",
+        "/tmp/never.txt",
+    ]);
+    assert!(!ok && stderr.contains("must be mapped"), "{stderr}");
+}
