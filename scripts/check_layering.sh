@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Layering check: fails when a crate pulls in a dependency its layer forbids (ARCHITECTURE.md).
+#
+#   motion   formats + kinematics: no physics, no learning, no GPU
+#   sim      physics: no learning, no GPU
+#   policy   checkpoint + plain-Rust inference: no tch, no physics, no GPU
+#   ppo      learning: no physics, no GPU
+#   trainer  the binary: no GPU
+#   viewer   the app: never libtorch
+#
+# Usage: scripts/check_layering.sh   (from anywhere; exits 1 on a violation)
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+# crate: forbidden dependency names (matched against `cargo tree` package names)
+rules=(
+  "motion:rapier3d tch torch-sys wgpu egui eframe sim ppo policy viewer trainer"
+  "sim:tch torch-sys wgpu egui eframe ppo policy viewer trainer"
+  "policy:tch torch-sys rapier3d wgpu egui eframe motion sim ppo viewer trainer"
+  "ppo:rapier3d wgpu egui eframe sim viewer trainer"
+  "trainer:wgpu egui eframe viewer"
+  "viewer:tch torch-sys ppo trainer"
+)
+
+members=$(cargo metadata --no-deps --format-version 1 --offline 2>/dev/null \
+  | python3 -c 'import json,sys; print(" ".join(p["name"] for p in json.load(sys.stdin)["packages"]))')
+
+failed=0
+for rule in "${rules[@]}"; do
+  crate=${rule%%:*}
+  forbidden=${rule#*:}
+  if ! grep -qw "$crate" <<<"$members"; then
+    echo "layering: $crate is not in the workspace yet (skipped)"
+    continue
+  fi
+  deps=$(cargo tree -p "$crate" -e normal --prefix none --offline 2>/dev/null | awk '{print $1}' | sort -u)
+  bad=""
+  for f in $forbidden; do
+    if grep -qx "$f" <<<"$deps"; then bad="$bad $f"; fi
+  done
+  if [ -n "$bad" ]; then
+    echo "layering: FAIL: $crate depends on:$bad" >&2
+    failed=1
+  else
+    echo "layering: $crate ok ($(wc -l <<<"$deps") packages, none of: $forbidden)"
+  fi
+done
+exit $failed
