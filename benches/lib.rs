@@ -12,7 +12,9 @@ pub fn repo_root() -> PathBuf {
 pub fn find_clip(name: &str) -> Option<PathBuf> {
     [
         repo_root().join("data/motions").join(name),
-        repo_root().join("../shared/data/deepmimic/motions").join(name),
+        repo_root()
+            .join("../shared/data/deepmimic/motions")
+            .join(name),
     ]
     .into_iter()
     .find(|p| p.is_file())

@@ -15,7 +15,9 @@ fn bench(c: &mut Criterion) {
         eprintln!("motion_sampling: humanoid3d_walk.txt not found; run scripts/setup-data.sh");
         return;
     };
-    let character = motion::character_toml::load(&benches::repo_root().join("data/characters/humanoid3d.toml")).unwrap();
+    let character =
+        motion::character_toml::load(&benches::repo_root().join("data/characters/humanoid3d.toml"))
+            .unwrap();
     let clip = deepmimic::load_clip(&path, &character).unwrap();
     let mut pose = clip.sample_pose(0.0);
     let mut vel = clip.sample_vel(0.0);

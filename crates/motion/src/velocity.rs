@@ -46,19 +46,21 @@ pub fn butterworth_zero_phase(samples: &mut [f64], dt_secs: f64, cutoff_hz: f64)
     let d = -2.0 * a + k3;
     let e = 1.0 - 2.0 * a - k3;
 
-    let (mut x1, mut x2, mut y1, mut y2) = (first, first, first, first);
-    for s in samples.iter_mut() {
-        let x = *s;
-        let y = a * x + b * x1 + c * x2 + d * y1 + e * y2;
-        *s = y;
-        x2 = x1;
-        x1 = x;
-        y2 = y1;
-        y1 = y;
-    }
+    let coeffs = [a, b, c, d, e];
+    biquad_pass(samples.iter_mut(), first, coeffs);
     let last = samples.last().copied().unwrap_or(first);
-    let (mut x1, mut x2, mut y1, mut y2) = (last, last, last, last);
-    for s in samples.iter_mut().rev() {
+    biquad_pass(samples.iter_mut().rev(), last, coeffs);
+}
+
+/// One pass of `y[s] = a·x[s] + b·x[s−1] + c·x[s−2] + d·y[s−1] + e·y[s−2]` in place, with
+/// the history initialised to `init`.
+fn biquad_pass<'a>(
+    samples: impl Iterator<Item = &'a mut f64>,
+    init: f64,
+    [a, b, c, d, e]: [f64; 5],
+) {
+    let (mut x1, mut x2, mut y1, mut y2) = (init, init, init, init);
+    for s in samples {
         let x = *s;
         let y = a * x + b * x1 + c * x2 + d * y1 + e * y2;
         *s = y;
