@@ -22,7 +22,7 @@ rules=(
   "viewer:tch torch-sys ppo trainer"
 )
 
-members=$(cargo metadata --no-deps --format-version 1 --offline 2>/dev/null \
+members=$(cargo metadata --no-deps --format-version 1 --offline \
   | python3 -c 'import json,sys; print(" ".join(p["name"] for p in json.load(sys.stdin)["packages"]))')
 
 failed=0
@@ -33,7 +33,7 @@ for rule in "${rules[@]}"; do
     echo "layering: $crate is not in the workspace yet (skipped)"
     continue
   fi
-  deps=$(cargo tree -p "$crate" -e normal --prefix none --offline 2>/dev/null | awk '{print $1}' | sort -u)
+  deps=$(cargo tree -p "$crate" -e normal --prefix none --offline | awk '{print $1}' | sort -u)
   bad=""
   for f in $forbidden; do
     if grep -qx "$f" <<<"$deps"; then bad="$bad $f"; fi

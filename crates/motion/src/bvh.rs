@@ -84,12 +84,21 @@ struct Lines<'a> {
 
 impl<'a> Lines<'a> {
     fn new(text: &'a str, source: &'a str) -> Self {
-        let lines = text
-            .lines()
-            .enumerate()
-            .map(|(i, l)| (i + 1, l.split_whitespace().collect::<Vec<_>>()))
-            .filter(|(_, t)| !t.is_empty())
-            .collect();
+        let mut lines = Vec::new();
+        for (i, l) in text.lines().enumerate() {
+            let mut tokens: Vec<&str> = l.split_whitespace().collect();
+            // `ROOT Hips {` and `End Site {`: some exporters open the brace on the same line.
+            let brace = tokens.len() > 1 && tokens.last() == Some(&"{");
+            if brace {
+                tokens.pop();
+            }
+            if !tokens.is_empty() {
+                lines.push((i + 1, tokens));
+            }
+            if brace {
+                lines.push((i + 1, vec!["{"]));
+            }
+        }
         Self {
             source,
             lines,
@@ -461,6 +470,17 @@ mod tests {
         bvh.world_transforms(1, &mut w);
         let tip = w[1].transform_point(Vec3::new(0.0, -10.0, 0.0));
         assert!((tip - Vec3::new(0.0, -10.0, -10.0)).length() < 1e-4);
+    }
+
+    #[test]
+    fn braces_may_open_on_the_joint_line() {
+        let same_line = TINY
+            .replace("ROOT Hips\n{", "ROOT Hips {")
+            .replace("End Site\n  {", "End Site {");
+        assert_eq!(
+            Bvh::parse(&same_line, "tiny").unwrap(),
+            Bvh::parse(TINY, "tiny").unwrap()
+        );
     }
 
     #[test]

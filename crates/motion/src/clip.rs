@@ -5,6 +5,7 @@
 
 use glam::Vec3;
 
+use crate::character::Character;
 use crate::error::{Error, Result};
 use crate::math::quat_renormalize;
 use crate::pose::{JointCoord, Pose, PoseVel};
@@ -29,6 +30,9 @@ impl LoopMode {
         }
     }
 }
+
+/// Shortest frame duration accepted (s): shorter ones would make velocities overflow in f32.
+pub const MIN_FRAME_DT_SECS: f64 = 1e-6;
 
 /// Default velocity filter cut-off (Hz), DeepMimic's `VelFilterCutoff` default.
 pub const DEFAULT_VEL_FILTER_CUTOFF_HZ: f64 = 6.0;
@@ -78,7 +82,7 @@ impl MotionClip {
         let last = frames.len() - 1;
         for (i, &dt) in frame_dt_secs.iter().enumerate() {
             let ok = if i < last {
-                dt > 0.0 && dt.is_finite()
+                dt >= MIN_FRAME_DT_SECS && dt.is_finite()
             } else {
                 dt.is_finite()
             };
@@ -86,7 +90,9 @@ impl MotionClip {
                 return Err(Error::invalid(
                     source,
                     format!("frame {i}, value 0 (dt)"),
-                    format!("expected a positive, finite frame duration (s), found {dt}"),
+                    format!(
+                        "expected a positive, finite frame duration (s, at least {MIN_FRAME_DT_SECS}), found {dt}"
+                    ),
                 ));
             }
         }
@@ -186,6 +192,28 @@ impl MotionClip {
         self.joint_lists.as_ref()
     }
 
+    /// Checks that the clip's frames have `character`'s joint layout (one coordinate per
+    /// joint, of the joint's kind), so that per-joint code can index both together.
+    pub fn check_layout(&self, character: &Character) -> Result<()> {
+        let frame = &self.frames[0];
+        let ok = frame.joints.len() == character.num_joints()
+            && frame.joints.iter().zip(&character.joints).all(|(c, j)| {
+                std::mem::discriminant(c) == std::mem::discriminant(&JointCoord::rest(j.kind))
+            });
+        if ok {
+            Ok(())
+        } else {
+            Err(Error::invalid(
+                &character.name,
+                "clip",
+                format!(
+                    "the clip's frames do not have this character's {} joints",
+                    character.num_joints()
+                ),
+            ))
+        }
+    }
+
     /// Loop mode.
     pub fn loop_mode(&self) -> LoopMode {
         self.loop_mode
@@ -234,8 +262,8 @@ impl MotionClip {
         }
     }
 
-    /// Phase in [0, 1): `(t / duration) mod 1` for wrapping clips; `clamp(t / duration, 0, 1)`
-    /// for non-looping clips (which reach 1 at their end).
+    /// Phase: `(t / duration) mod 1` ∈ [0, 1) for wrapping clips; `clamp(t / duration, 0, 1)`
+    /// ∈ [0, 1] for non-looping clips, which reach 1 at their end (as DeepMimic).
     pub fn phase(&self, t_secs: f64) -> f64 {
         let p = t_secs / self.duration_secs();
         match self.loop_mode {
@@ -254,7 +282,9 @@ impl MotionClip {
 
     /// The frame segment and blend weight at `t_secs`: (cycles elapsed, index i, alpha) with
     /// the pose between frames i and i + 1 at alpha ∈ [0, 1].
+    /// A time that is not finite counts as 0.
     pub fn locate(&self, t_secs: f64) -> (f64, usize, f32) {
+        let t_secs = if t_secs.is_finite() { t_secs } else { 0.0 };
         let dur = self.duration_secs();
         let (cycles, local) = match self.loop_mode {
             LoopMode::Wrap => {

@@ -7,6 +7,7 @@ use glam::Vec3;
 
 use crate::character::Character;
 use crate::clip::{LoopMode, MotionClip};
+use crate::error::Result;
 use crate::kinematics::Kinematics;
 use crate::math::quat_angle;
 use crate::pose::{JointCoord, JointRate};
@@ -56,7 +57,8 @@ impl LoopClosure {
 }
 
 /// Measures the jump from the last frame to the first.
-pub fn loop_closure(character: &Character, clip: &MotionClip) -> LoopClosure {
+pub fn loop_closure(character: &Character, clip: &MotionClip) -> Result<LoopClosure> {
+    clip.check_layout(character)?;
     let frames = clip.frames();
     let (a, b) = (&frames[frames.len() - 1], &frames[0]);
     let vels = clip.frame_vels();
@@ -117,7 +119,7 @@ pub fn loop_closure(character: &Character, clip: &MotionClip) -> LoopClosure {
             v.iter().sum::<f32>() / v.len() as f32
         }
     };
-    LoopClosure {
+    Ok(LoopClosure {
         pose_jump_mean_rad: mean(&jumps),
         pose_jump_max_rad: best.0,
         pose_jump_max_joint: best.1,
@@ -127,7 +129,7 @@ pub fn loop_closure(character: &Character, clip: &MotionClip) -> LoopClosure {
         root_height_jump_m: (a.root_pos_m.y - b.root_pos_m.y).abs(),
         vel_jump_mean_rad_per_s: mean(&vjumps),
         root_vel_jump_m_per_s: (va.root_lin_m_per_s - vb.root_lin_m_per_s).length(),
-    }
+    })
 }
 
 /// Ground contact of one foot over a clip.
@@ -144,7 +146,8 @@ pub struct FootStats {
 }
 
 /// Per-foot contact statistics and the deepest ground penetration of any body (m, ≥ 0).
-pub fn ground_stats(character: &Character, clip: &MotionClip) -> (Vec<FootStats>, f32) {
+pub fn ground_stats(character: &Character, clip: &MotionClip) -> Result<(Vec<FootStats>, f32)> {
+    clip.check_layout(character)?;
     let feet = character.foot_joints();
     let mut k = Kinematics::new(character);
     let mut lowest = vec![f32::INFINITY; feet.len()];
@@ -176,7 +179,7 @@ pub fn ground_stats(character: &Character, clip: &MotionClip) -> (Vec<FootStats>
             contact_fraction: contact_n[i] as f32 / n,
         })
         .collect();
-    (stats, penetration)
+    Ok((stats, penetration))
 }
 
 /// Everything `trainer inspect-motion` prints.
@@ -203,8 +206,8 @@ pub struct ClipReport {
 }
 
 /// Inspects a clip.
-pub fn inspect(character: &Character, clip: &MotionClip) -> ClipReport {
-    let (feet, penetration_m) = ground_stats(character, clip);
+pub fn inspect(character: &Character, clip: &MotionClip) -> Result<ClipReport> {
+    let (feet, penetration_m) = ground_stats(character, clip)?;
     let mut speeds: Vec<(String, f32)> = character
         .joints
         .iter()
@@ -220,17 +223,17 @@ pub fn inspect(character: &Character, clip: &MotionClip) -> ClipReport {
         })
         .collect();
     speeds.sort_by(|a, b| b.1.total_cmp(&a.1));
-    ClipReport {
+    Ok(ClipReport {
         duration_secs: clip.duration_secs(),
         num_frames: clip.num_frames(),
         frame_rate_hz: 1.0 / clip.frame_dt_secs()[0],
         loop_mode: clip.loop_mode(),
         root_delta_m: clip.cycle_delta_m(),
-        loop_closure: loop_closure(character, clip),
+        loop_closure: loop_closure(character, clip)?,
         feet,
         penetration_m,
         joint_speeds: speeds,
-    }
+    })
 }
 
 impl fmt::Display for LoopClosure {

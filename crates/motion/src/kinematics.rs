@@ -41,6 +41,11 @@ impl Kinematics {
 
     /// Computes joint and body transforms of `pose`.
     pub fn compute(&mut self, character: &Character, pose: &Pose) {
+        debug_assert_eq!(
+            pose.joints.len(),
+            character.num_joints(),
+            "pose of another character"
+        );
         let n = character.num_joints();
         self.world_from_joint.resize(n, Transform::IDENTITY);
         self.world_from_body.resize(n, Transform::IDENTITY);

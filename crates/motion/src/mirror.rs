@@ -65,6 +65,7 @@ pub fn mirror_pose(character: &Character, pose: &Pose) -> Pose {
 /// The mirror image of a clip (same timing); velocities are recomputed from the mirrored frames.
 pub fn mirror_clip(character: &Character, clip: &MotionClip) -> Result<MotionClip> {
     check_symmetric(character)?;
+    clip.check_layout(character)?;
     let frames = clip
         .frames()
         .iter()

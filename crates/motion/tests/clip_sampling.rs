@@ -210,6 +210,11 @@ fn validation_errors_name_the_frame_and_field() {
         e.contains("frame 1: expected 44 numbers") && e.contains("found 43"),
         "{e}"
     );
+    let e = err(clip(&[frame(1e-9, 1.0), frame(0.1, 1.0)]));
+    assert!(
+        e.contains("frame 0, value 0 (dt)") && e.contains("at least"),
+        "{e}"
+    );
     let e = err(clip(&[frame(0.1, 1.0)]));
     assert!(e.contains("at least 2 frames"), "{e}");
     let e = err("{\"Loop\": \"wrap\", \"Frames\": []}".into());
@@ -224,4 +229,23 @@ fn validation_errors_name_the_frame_and_field() {
         e.starts_with("c.txt:2:") && e.contains("malformed JSON"),
         "{e}"
     );
+}
+
+#[test]
+fn a_clip_measured_against_another_character_is_an_error() {
+    let Some((c, clip)) = walk("a_clip_measured_against_another_character_is_an_error") else {
+        return;
+    };
+    let small = motion::character_toml::load(
+        &common::repo_root().join("tests/corpus/character/small_valid.toml"),
+    )
+    .unwrap();
+    assert!(motion::inspect::inspect(&c, &clip).is_ok());
+    let e = motion::inspect::inspect(&small, &clip)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("do not have this character's"), "{e}");
+    assert!(motion::mirror::mirror_clip(&small, &clip).is_err());
+    // A time that is not finite samples as t = 0.
+    assert_eq!(clip.sample_pose(f64::NAN), clip.frames()[0]);
 }

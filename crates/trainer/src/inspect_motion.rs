@@ -23,6 +23,6 @@ pub fn run(args: &Args) -> Result<()> {
         crate::paths::load_character(args.character.as_deref(), args.controller.as_deref())?;
     let clip = motion::deepmimic::load_clip(&args.clip, &character)?;
     println!("{} (character {})", args.clip.display(), character.name);
-    print!("{}", motion::inspect::inspect(&character, &clip));
+    print!("{}", motion::inspect::inspect(&character, &clip)?);
     Ok(())
 }

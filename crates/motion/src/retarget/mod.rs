@@ -357,6 +357,6 @@ pub fn retarget(
             max_deg: e.iter().copied().fold(0.0, f32::max),
         })
         .collect();
-    let report = RetargetReport::measure(character, &clip, joint_errors, scale, first, last);
+    let report = RetargetReport::measure(character, &clip, joint_errors, scale, first, last)?;
     Ok(Retargeted { clip, report })
 }

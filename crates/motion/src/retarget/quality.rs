@@ -45,16 +45,16 @@ impl RetargetReport {
         scale: f32,
         first: usize,
         last: usize,
-    ) -> Self {
-        let (feet, penetration_m) = ground_stats(character, clip);
-        Self {
+    ) -> crate::error::Result<Self> {
+        let (feet, penetration_m) = ground_stats(character, clip)?;
+        Ok(Self {
             scale,
             bvh_frames: (first, last),
             joint_errors,
             feet,
             penetration_m,
-            loop_closure: loop_closure(character, clip),
-        }
+            loop_closure: loop_closure(character, clip)?,
+        })
     }
 }
 
