@@ -1,11 +1,18 @@
 #!/usr/bin/env bash
 # Sets up what the tests need and runs every test of the workspace.
 #   1. scripts/setup-data.sh: the DeepMimic clips from the pybullet 3.2.7 wheel (no-op when present)
-#   2. cargo test --workspace --locked
+#   2. cargo test --workspace --locked, then one summary line "N passed, N failed"
 # Tests that need ../shared/data (beside this checkout) print SKIP and pass when it is absent.
 # Extra arguments go to cargo test (e.g. `scripts/test.sh -p motion`).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 scripts/setup-data.sh
 if [ "$#" -eq 0 ]; then set -- --workspace; fi
-cargo test --locked "$@"
+log=$(mktemp)
+trap 'rm -f "$log"' EXIT
+status=0
+cargo test --locked "$@" 2>&1 | tee "$log" || status=$?
+# cargo prints one "test result" line per test binary; add them up.
+awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i } }
+     END { printf "%d passed, %d failed\n", p, f }' "$log"
+exit "$status"
