@@ -209,11 +209,9 @@ pub fn retarget(
     // Units: leg length ratio.
     let chain = |ids: [usize; 3]| ids.map(|j| rest[bj(j)]);
     let bvh_leg = 0.5 * (leg_length(chain(right)) + leg_length(chain(left)));
-    let char_chain = |ids: [usize; 3]| {
-        let mut k = Kinematics::new(character);
-        k.compute(character, &Pose::rest(character));
-        ids.map(|j| k.world_from_joint[j].translation)
-    };
+    let mut rest_fk = Kinematics::new(character);
+    rest_fk.compute(character, &Pose::rest(character));
+    let char_chain = |ids: [usize; 3]| ids.map(|j| rest_fk.world_from_joint[j].translation);
     let char_leg = 0.5 * (leg_length(char_chain(right)) + leg_length(char_chain(left)));
     if bvh_leg.is_nan() || bvh_leg <= 0.0 {
         return Err(Error::invalid(
@@ -265,16 +263,19 @@ pub fn retarget(
     let mut poses = Vec::with_capacity(last - first + 1);
     let mut achieved = vec![Quat::IDENTITY; character.num_joints()];
     let mut bone_err: Vec<Vec<f32>> = vec![Vec::new(); bones.len()];
+    // The bone (if any) driving each character joint, looked up once.
+    let mut bone_of: Vec<Option<&Bone>> = vec![None; character.num_joints()];
+    for b in &bones {
+        bone_of[b.joint] = Some(b);
+    }
     for f in first..=last {
         bvh.world_transforms(f, &mut world);
         let mut pose = Pose::rest(character);
         let root_world = world[bj(0)];
         pose.root_pos_m = conv * root_world.translation * scale;
         for (j, joint) in character.joints.iter().enumerate() {
-            let desired = bones
-                .iter()
-                .find(|b| b.joint == j)
-                .map(|b| conv * world[b.bvh].rotation * conv.conjugate() * b.rest_align);
+            let desired =
+                bone_of[j].map(|b| conv * world[b.bvh].rotation * conv.conjugate() * b.rest_align);
             match joint.parent {
                 None => {
                     let q = desired.unwrap_or(Quat::IDENTITY);
