@@ -1,0 +1,382 @@
+//! Configuration of the simulation, the episode and the reward: the `[sim]`, `[episode]` and
+//! `[reward]` sections of a run.toml. Every field has a default (listed in its doc line) and
+//! unknown keys are rejected.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// How PD targets become joint torques. All three are stable PD in rapier's reduced
+/// coordinates; they differ in how the character's torque limits are honoured. The measured
+/// cost and accuracy of each are in docs/PERFORMANCE.md.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PdMethod {
+    /// Implicit joint springs (kp) and damping (kd); torque limits ignored.
+    Spring,
+    /// Implicit springs and damping with both gains of a joint scaled down, for that physics
+    /// step, when the predicted PD torque exceeds the joint's limit (norm for spherical joints).
+    SpringLimited,
+    /// Explicit P torque clamped to the limit (by norm for spherical joints) plus implicit D.
+    ExplicitPImplicitD,
+}
+
+/// Encoding of a spherical joint's target in the action vector.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ActionEncoding {
+    /// DeepMimic v2018: angle then axis (4 numbers per spherical joint; 36-D for humanoid3d).
+    AxisAngle,
+    /// DeepMimic v2021: exponential map (3 numbers per spherical joint; 28-D for humanoid3d).
+    ExpMap,
+}
+
+/// A per-body change to the character (for example the study's 10x heavier left thigh).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodyOverride {
+    /// The joint whose body is changed (joint and body share an index), e.g. `"left_hip"`.
+    pub body: String,
+    /// Factor on the body's mass (its inertia scales with it). Default 1.
+    #[serde(default = "one")]
+    pub mass_scale: f32,
+    /// Factor on the joint's kp and kd. Default 1.
+    #[serde(default = "one")]
+    pub gain_scale: f32,
+}
+
+fn one() -> f32 {
+    1.0
+}
+
+/// The physics and control section, `[sim]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimConfig {
+    /// Physics rate (Hz). Default 600: chosen by measurement, see docs/PERFORMANCE.md.
+    pub sim_hz: f64,
+    /// Policy (control) rate (Hz); `sim_hz` must be a whole multiple of it. Default 30.
+    pub control_hz: f64,
+    /// rapier solver iterations per physics step (each is a substep). Default 1.
+    pub solver_iterations: usize,
+    /// Friction coefficient of every collider; pairs multiply (0.9 × 0.9 = 0.81, as Bullet).
+    /// Default 0.9.
+    pub friction: f32,
+    /// PD method. Default `spring_limited`.
+    pub pd_method: PdMethod,
+    /// Spherical-joint action encoding. Default `axis_angle` (DeepMimic v2018, 36-D).
+    pub action_encoding: ActionEncoding,
+    /// Bodies whose ground contact ends the episode as a fall, by joint name. Empty = the
+    /// character's own `fall_contact` flags. Default: every body except the ankles (the
+    /// DeepMimic walk/run/jump arguments `--fall_contact_bodies 0 1 2 3 4 6 7 8 9 10 12 13 14`).
+    pub fall_contact_bodies: Vec<String>,
+    /// Half extent (m) of the ground in x and z; leaving it is a fall. Default 50.
+    pub ground_half_extent_m: f32,
+    /// A body speed component above this (m/s or rad/s) marks the episode invalid (discarded,
+    /// as DeepMimic's `HasVelExploded`). Default 100.
+    pub max_body_speed: f32,
+    /// Per-body mass and gain changes. Default none.
+    pub body_overrides: Vec<BodyOverride>,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self {
+            sim_hz: 600.0,
+            control_hz: 30.0,
+            solver_iterations: 1,
+            friction: 0.9,
+            pd_method: PdMethod::SpringLimited,
+            action_encoding: ActionEncoding::AxisAngle,
+            fall_contact_bodies: [
+                "root",
+                "chest",
+                "neck",
+                "right_hip",
+                "right_knee",
+                "right_shoulder",
+                "right_elbow",
+                "right_wrist",
+                "left_hip",
+                "left_knee",
+                "left_shoulder",
+                "left_elbow",
+                "left_wrist",
+            ]
+            .map(String::from)
+            .to_vec(),
+            ground_half_extent_m: 50.0,
+            max_body_speed: 100.0,
+            body_overrides: Vec::new(),
+        }
+    }
+}
+
+impl SimConfig {
+    /// Physics steps per control step (`sim_hz / control_hz`), checked to be a whole number.
+    pub fn substeps(&self) -> Result<usize> {
+        if !(self.control_hz.is_finite() && self.control_hz > 0.0) {
+            return Err(Error::config("sim.control_hz", "must be a positive number"));
+        }
+        if !(self.sim_hz.is_finite() && self.sim_hz >= self.control_hz) {
+            return Err(Error::config(
+                "sim.sim_hz",
+                format!("must be at least control_hz ({})", self.control_hz),
+            ));
+        }
+        let ratio = self.sim_hz / self.control_hz;
+        let n = ratio.round();
+        if (ratio - n).abs() > 1e-9 {
+            return Err(Error::config(
+                "sim.sim_hz",
+                format!(
+                    "{} Hz is not a whole multiple of control_hz {} Hz",
+                    self.sim_hz, self.control_hz
+                ),
+            ));
+        }
+        Ok(n as usize)
+    }
+
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<()> {
+        self.substeps()?;
+        if self.solver_iterations == 0 || self.solver_iterations > 64 {
+            return Err(Error::config(
+                "sim.solver_iterations",
+                "must be between 1 and 64",
+            ));
+        }
+        if !(self.friction.is_finite() && self.friction >= 0.0) {
+            return Err(Error::config("sim.friction", "must be a number >= 0"));
+        }
+        if !(self.ground_half_extent_m.is_finite() && self.ground_half_extent_m > 0.0) {
+            return Err(Error::config(
+                "sim.ground_half_extent_m",
+                "must be a positive number",
+            ));
+        }
+        if !(self.max_body_speed.is_finite() && self.max_body_speed > 0.0) {
+            return Err(Error::config(
+                "sim.max_body_speed",
+                "must be a positive number",
+            ));
+        }
+        for (i, o) in self.body_overrides.iter().enumerate() {
+            for (name, v) in [("mass_scale", o.mass_scale), ("gain_scale", o.gain_scale)] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(Error::config(
+                        format!("sim.body_overrides[{i}].{name}"),
+                        "must be a positive number",
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The episode section, `[episode]`: initial state and termination.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EpisodeConfig {
+    /// Episode time limit (s); reaching it is a truncation, not a failure. Default 20 (the
+    /// test episode length of DeepMimic; training curricula override it per episode).
+    pub time_limit_secs: f64,
+    /// Reference state initialisation: start at a uniformly random time of the clip. When
+    /// false, every episode starts at `start_time_secs`. Default true.
+    pub random_start: bool,
+    /// Clip time (s) of the start when `random_start` is false. Default 0.
+    pub start_time_secs: f64,
+    /// Re-sync the reference root's x and z to the character's at each new clip cycle
+    /// (DeepMimic `--sync_char_root_pos true`). Default true.
+    pub sync_root_each_cycle: bool,
+    /// Bodies are lifted so that the lowest point is this far above the ground at the start
+    /// (m). Default 0.001 (DeepMimic).
+    pub start_clearance_m: f32,
+    /// For clips that do not loop: time (s) held on the last frame before the episode ends
+    /// as a success. Default 0.
+    pub hold_end_secs: f64,
+}
+
+impl Default for EpisodeConfig {
+    fn default() -> Self {
+        Self {
+            time_limit_secs: 20.0,
+            random_start: true,
+            start_time_secs: 0.0,
+            sync_root_each_cycle: true,
+            start_clearance_m: 0.001,
+            hold_end_secs: 0.0,
+        }
+    }
+}
+
+impl EpisodeConfig {
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.time_limit_secs.is_finite() && self.time_limit_secs > 0.0) {
+            return Err(Error::config(
+                "episode.time_limit_secs",
+                "must be a positive number",
+            ));
+        }
+        if !self.start_time_secs.is_finite() {
+            return Err(Error::config("episode.start_time_secs", "must be finite"));
+        }
+        if !(self.start_clearance_m.is_finite() && self.start_clearance_m >= 0.0) {
+            return Err(Error::config(
+                "episode.start_clearance_m",
+                "must be a number >= 0",
+            ));
+        }
+        if !(self.hold_end_secs.is_finite() && self.hold_end_secs >= 0.0) {
+            return Err(Error::config(
+                "episode.hold_end_secs",
+                "must be a number >= 0",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Which imitation reward formula.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RewardFormula {
+    /// The released code's reward (`cSceneImitate::CalcRewardImitate`): pose, velocity, end
+    /// effector, root and centre-of-mass velocity terms.
+    Code,
+    /// The paper's reward (Peng et al. 2018, eq. 5-9): no root term, end-effector scale 40,
+    /// centre-of-mass position; unweighted joint sums.
+    Paper,
+}
+
+/// Weights (or scales) of the five reward terms.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RewardTermValues {
+    /// Pose term.
+    pub pose: f32,
+    /// Joint velocity term.
+    pub vel: f32,
+    /// End-effector term.
+    pub end_effector: f32,
+    /// Root term (zero weight in the paper formula).
+    pub root: f32,
+    /// Centre-of-mass term.
+    pub com: f32,
+}
+
+/// The reward section, `[reward]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RewardConfig {
+    /// Formula. Default `code` (the released code's, which the published policies used).
+    pub formula: RewardFormula,
+    /// Term weights; when absent, the formula's own (code: 0.5, 0.05, 0.15, 0.2, 0.1; paper:
+    /// 0.65, 0.1, 0.15, 0, 0.1). They are divided by their sum.
+    pub weights: Option<RewardTermValues>,
+    /// Term scales k in exp(−k · err); when absent, the formula's own (code: 2, 0.1, 10, 5,
+    /// 10; paper: 2, 0.1, 40, 0, 10).
+    pub scales: Option<RewardTermValues>,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        Self {
+            formula: RewardFormula::Code,
+            weights: None,
+            scales: None,
+        }
+    }
+}
+
+impl RewardConfig {
+    /// The weights in use, normalised to sum 1.
+    pub fn resolved_weights(&self) -> Result<RewardTermValues> {
+        let w = self.weights.unwrap_or(match self.formula {
+            RewardFormula::Code => RewardTermValues {
+                pose: 0.5,
+                vel: 0.05,
+                end_effector: 0.15,
+                root: 0.2,
+                com: 0.1,
+            },
+            RewardFormula::Paper => RewardTermValues {
+                pose: 0.65,
+                vel: 0.1,
+                end_effector: 0.15,
+                root: 0.0,
+                com: 0.1,
+            },
+        });
+        let all = [w.pose, w.vel, w.end_effector, w.root, w.com];
+        if all.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(Error::config("reward.weights", "every weight must be >= 0"));
+        }
+        let sum: f32 = all.iter().sum();
+        if sum <= 0.0 {
+            return Err(Error::config("reward.weights", "the weights sum to 0"));
+        }
+        Ok(RewardTermValues {
+            pose: w.pose / sum,
+            vel: w.vel / sum,
+            end_effector: w.end_effector / sum,
+            root: w.root / sum,
+            com: w.com / sum,
+        })
+    }
+
+    /// The scales in use.
+    pub fn resolved_scales(&self) -> Result<RewardTermValues> {
+        let s = self.scales.unwrap_or(match self.formula {
+            RewardFormula::Code => RewardTermValues {
+                pose: 2.0,
+                vel: 0.1,
+                end_effector: 10.0,
+                root: 5.0,
+                com: 10.0,
+            },
+            RewardFormula::Paper => RewardTermValues {
+                pose: 2.0,
+                vel: 0.1,
+                end_effector: 40.0,
+                root: 0.0,
+                com: 10.0,
+            },
+        });
+        let all = [s.pose, s.vel, s.end_effector, s.root, s.com];
+        if all.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(Error::config("reward.scales", "every scale must be >= 0"));
+        }
+        Ok(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn substeps_must_divide() {
+        let mut c = SimConfig::default();
+        assert_eq!(c.substeps().ok(), Some(20));
+        c.sim_hz = 240.0;
+        assert_eq!(c.substeps().ok(), Some(8));
+        c.sim_hz = 250.0;
+        let e = c
+            .substeps()
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(e.contains("sim.sim_hz"), "{e}");
+    }
+
+    #[test]
+    fn code_weights_sum_to_one() {
+        let w = RewardConfig::default().resolved_weights().ok();
+        let w = w.map(|w| w.pose + w.vel + w.end_effector + w.root + w.com);
+        assert!((w.unwrap_or(0.0) - 1.0).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,307 @@
+//! [`ImitationEnv`]: one character imitating one clip, DeepMimic style.
+//!
+//! A control step (1/`control_hz` s) reads as its stages: decode the action into PD targets →
+//! `substeps` × (PD forces, physics step, ground contacts) → read the state → advance the
+//! reference (re-sync at a new cycle) → reward → termination → observation.
+//!
+//! Every episode starts in a freshly built world (rapier keeps warm-start and contact caches
+//! across a teleport; a fresh world makes resets reproducible, and costs tens of µs).
+
+use std::sync::Arc;
+
+use glam::Vec3;
+use motion::{Character, Kinematics, LoopMode, MotionClip, Pose, PoseVel};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+use crate::action::ActionSpace;
+use crate::character::prepare_character;
+use crate::config::{EpisodeConfig, RewardConfig, SimConfig};
+use crate::error::{Error, Result};
+use crate::obs;
+use crate::pd::JointTarget;
+use crate::reference::Reference;
+use crate::reward::{RewardModel, RewardTerms};
+use crate::state::CharState;
+use crate::termination::{self, Done, StepObservation};
+use crate::world::{RootMode, SimWorld};
+
+/// Everything an environment needs that no episode changes; shared by all environments.
+#[derive(Clone, Debug)]
+pub struct EnvModel {
+    /// The character with the run's overrides applied.
+    pub character: Character,
+    /// The reference clip.
+    pub clip: MotionClip,
+    /// Physics and control settings.
+    pub sim: SimConfig,
+    /// Episode settings.
+    pub episode: EpisodeConfig,
+    /// Action layout and normalisation.
+    pub action_space: ActionSpace,
+    /// The reward.
+    pub reward: RewardModel,
+    substeps: usize,
+}
+
+impl EnvModel {
+    /// Checks the configuration and that `clip` fits `character`, and builds the character
+    /// once to be sure it simulates.
+    pub fn new(
+        character: &Character,
+        clip: MotionClip,
+        sim: SimConfig,
+        episode: EpisodeConfig,
+        reward: &RewardConfig,
+    ) -> Result<Self> {
+        sim.validate()?;
+        episode.validate()?;
+        let substeps = sim.substeps()?;
+        clip.check_layout(character)?;
+        let character = prepare_character(character, &sim)?;
+        if clip.duration_secs() <= 0.0 {
+            return Err(Error::Mismatch(
+                "the clip lasts 0 s; it needs at least two frames".into(),
+            ));
+        }
+        SimWorld::new(&character, &sim, RootMode::Free)?;
+        Ok(Self {
+            action_space: ActionSpace::new(&character, sim.action_encoding),
+            reward: RewardModel::new(&character, reward)?,
+            character,
+            clip,
+            sim,
+            episode,
+            substeps,
+        })
+    }
+
+    /// Observation size (197 for humanoid3d).
+    pub fn obs_dim(&self) -> usize {
+        obs::obs_dim(self.character.num_joints())
+    }
+
+    /// Action size (36 for humanoid3d with axis-angle targets).
+    pub fn act_dim(&self) -> usize {
+        self.action_space.dim()
+    }
+
+    /// Physics steps per control step.
+    pub fn substeps(&self) -> usize {
+        self.substeps
+    }
+
+    /// Control step length (s).
+    pub fn control_dt_secs(&self) -> f64 {
+        1.0 / self.sim.control_hz
+    }
+}
+
+/// The outcome of one control step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepInfo {
+    /// The reward and its terms (total 0 after a fall).
+    pub reward: RewardTerms,
+    /// Whether and how the episode ended.
+    pub done: Done,
+}
+
+/// Counters over the environment's life.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EnvCounters {
+    /// Episodes started.
+    pub episodes: u64,
+    /// Episodes discarded because the simulation exploded.
+    pub invalid_episodes: u64,
+    /// Control steps taken.
+    pub steps: u64,
+}
+
+/// One imitation environment.
+pub struct ImitationEnv {
+    model: Arc<EnvModel>,
+    world: SimWorld,
+    rng: Pcg64Mcg,
+    reference: Reference,
+    state: CharState,
+    targets: Vec<JointTarget>,
+    scratch_pose: Pose,
+    scratch_vel: PoseVel,
+    scratch_kin: Kinematics,
+    elapsed_secs: f64,
+    time_limit_secs: f64,
+    counters: EnvCounters,
+}
+
+impl ImitationEnv {
+    /// An environment with its own random stream `seed`. Call [`ImitationEnv::reset`] first.
+    pub fn new(model: Arc<EnvModel>, seed: u64) -> Result<Self> {
+        let c = &model.character;
+        let world = SimWorld::new(c, &model.sim, RootMode::Free)?;
+        Ok(Self {
+            world,
+            rng: Pcg64Mcg::seed_from_u64(seed),
+            reference: Reference::new(c),
+            state: CharState::new(c),
+            targets: Vec::with_capacity(c.num_joints()),
+            scratch_pose: Pose::rest(c),
+            scratch_vel: PoseVel::zero(c),
+            scratch_kin: Kinematics::new(c),
+            elapsed_secs: 0.0,
+            time_limit_secs: model.episode.time_limit_secs,
+            counters: EnvCounters::default(),
+            model,
+        })
+    }
+
+    /// The shared model.
+    pub fn model(&self) -> &Arc<EnvModel> {
+        &self.model
+    }
+
+    /// Sets the time limit of the next episodes (s), e.g. for a curriculum.
+    pub fn set_time_limit_secs(&mut self, secs: f64) {
+        if secs.is_finite() && secs > 0.0 {
+            self.time_limit_secs = secs;
+        }
+    }
+
+    /// Starts an episode at a clip time drawn as configured (uniform over the clip with
+    /// reference state initialisation) and writes the first observation.
+    pub fn reset(&mut self, obs_out: &mut [f32]) {
+        let t = if self.model.episode.random_start {
+            self.rng.random_range(0.0..self.model.clip.duration_secs())
+        } else {
+            self.model.episode.start_time_secs
+        };
+        self.reset_at(t, obs_out);
+    }
+
+    /// Starts an episode at clip time `time_secs` and writes the first observation.
+    pub fn reset_at(&mut self, time_secs: f64, obs_out: &mut [f32]) {
+        let m = Arc::clone(&self.model);
+        let c = &m.character;
+        if let Ok(w) = SimWorld::new(c, &m.sim, RootMode::Free) {
+            self.world = w;
+        }
+        m.clip.sample_pose_into(time_secs, &mut self.scratch_pose);
+        m.clip.sample_vel_into(time_secs, &mut self.scratch_vel);
+        let root = self.scratch_pose.root_pos_m;
+        let mut offset = Vec3::new(-root.x, 0.0, -root.z);
+        self.scratch_pose.root_pos_m.x = 0.0;
+        self.scratch_pose.root_pos_m.z = 0.0;
+        self.scratch_kin
+            .compute_with_vel(c, &self.scratch_pose, &self.scratch_vel);
+        let lowest = self.scratch_kin.lowest_y(c, 0..c.num_joints());
+        let clearance = m.episode.start_clearance_m;
+        if lowest < clearance {
+            let lift = clearance - lowest;
+            self.scratch_pose.root_pos_m.y += lift;
+            offset.y += lift;
+            self.scratch_kin
+                .compute_with_vel(c, &self.scratch_pose, &self.scratch_vel);
+        }
+        self.world
+            .set_state(&self.scratch_pose, &self.scratch_vel, &self.scratch_kin);
+        self.reference.start(c, &m.clip, time_secs, offset);
+        self.world.read_state(&mut self.state);
+        self.elapsed_secs = 0.0;
+        self.counters.episodes += 1;
+        self.write_obs(obs_out);
+    }
+
+    /// One control step with a physical action (length [`EnvModel::act_dim`]); writes the
+    /// next observation. After a `done` other than [`Done::Running`], call `reset`.
+    pub fn step(&mut self, action: &[f32], obs_out: &mut [f32]) -> StepInfo {
+        let m = Arc::clone(&self.model);
+        let c = &m.character;
+        m.action_space.decode(action, &mut self.targets);
+        let mut fall_contact = false;
+        for _ in 0..m.substeps {
+            self.world.apply_pd(&self.targets);
+            self.world.step();
+            fall_contact |= self
+                .world
+                .ground_contact()
+                .iter()
+                .zip(&c.bodies)
+                .any(|(touch, b)| *touch && b.fall_contact);
+        }
+        self.counters.steps += 1;
+        let dt = m.control_dt_secs();
+        self.elapsed_secs += dt;
+        self.world.read_state(&mut self.state);
+        let t_ref = self.reference.time_secs() + dt;
+        self.reference.advance(
+            c,
+            &m.clip,
+            t_ref,
+            m.episode.sync_root_each_cycle,
+            self.state.root_pos_m(),
+        );
+
+        let valid =
+            self.state.is_finite() && self.state.max_speed_component() <= m.sim.max_body_speed;
+        let root = self.state.root_pos_m();
+        let half = m.sim.ground_half_extent_m;
+        let o = StepObservation {
+            fall_contact,
+            out_of_bounds: root.x.abs() > half || root.z.abs() > half,
+            valid,
+            elapsed_secs: self.elapsed_secs,
+            time_limit_secs: self.time_limit_secs,
+            clip_finished: m.clip.loop_mode() == LoopMode::Clamp
+                && t_ref > m.clip.duration_secs() + m.episode.hold_end_secs,
+        };
+        let done = termination::check(&o);
+        let mut reward = if valid {
+            // Both characters' heights are measured above the one ground (y = 0). DeepMimic
+            // takes the reference's origin height as its ground, which after a lifted start
+            // leaves a constant height error of the lift in the root and end-effector terms.
+            m.reward
+                .compute(c, &self.state, self.reference.state(), 0.0, 0.0)
+        } else {
+            RewardTerms::default()
+        };
+        if done == Done::Fail {
+            reward.total = 0.0;
+        }
+        if done == Done::Invalid {
+            self.counters.invalid_episodes += 1;
+            obs_out.fill(0.0);
+        } else {
+            self.write_obs(obs_out);
+        }
+        StepInfo { reward, done }
+    }
+
+    fn write_obs(&self, out: &mut [f32]) {
+        let phase = self.model.clip.phase(self.reference.time_secs()) as f32;
+        obs::write(&self.state, phase, out);
+    }
+
+    /// The simulated character's state.
+    pub fn state(&self) -> &CharState {
+        &self.state
+    }
+
+    /// The reference.
+    pub fn reference(&self) -> &Reference {
+        &self.reference
+    }
+
+    /// Seconds since the episode started.
+    pub fn elapsed_secs(&self) -> f64 {
+        self.elapsed_secs
+    }
+
+    /// Life-time counters.
+    pub fn counters(&self) -> EnvCounters {
+        self.counters
+    }
+
+    /// The underlying world (for measurements: torque reports, contacts).
+    pub fn world(&self) -> &SimWorld {
+        &self.world
+    }
+}

@@ -1,0 +1,40 @@
+//! Physics for deepmimic-rs: a character of the `motion` crate simulated as a rapier3d
+//! multibody with stable PD control, the DeepMimic imitation environment (state, reward,
+//! termination, reference state initialisation) and a vectorized environment stepped in
+//! rayon threads.
+//!
+//! What this crate does not do: learn (that is `ppo`), draw (`viewer`), or parse files
+//! (`motion`). rapier types stay inside [`world`]; the public API is plain data.
+//!
+//! Conventions: y up, the character faces +x, metres, kilograms, seconds, radians. Joint `j`
+//! and body `j` share an index, in the character's joint order.
+
+pub mod action;
+pub mod character;
+pub mod config;
+pub mod env;
+pub mod error;
+pub mod obs;
+pub mod pd;
+pub mod reference;
+pub mod reward;
+pub mod state;
+pub mod termination;
+pub mod tracking;
+pub mod vec_env;
+pub mod world;
+
+pub use action::ActionSpace;
+pub use character::prepare_character;
+pub use config::{
+    ActionEncoding, BodyOverride, EpisodeConfig, PdMethod, RewardConfig, RewardFormula,
+    RewardTermValues, SimConfig,
+};
+pub use env::{EnvCounters, EnvModel, ImitationEnv, StepInfo};
+pub use error::{Error, Result};
+pub use pd::JointTarget;
+pub use reward::{RewardModel, RewardTerms};
+pub use state::CharState;
+pub use termination::Done;
+pub use vec_env::VecEnv;
+pub use world::{RootMode, SimWorld};

@@ -1,0 +1,130 @@
+//! Why an episode ends: a pure decision from what the step observed.
+
+/// The end state of an episode after a control step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Done {
+    /// Still going.
+    #[default]
+    Running,
+    /// A failure: a fall (a fall-contact body touched the ground, or the root left the
+    /// ground's bounds). Terminal: the value after it is 0.
+    Fail,
+    /// The time limit was reached: a truncation, bootstrapped from the critic.
+    TimeLimit,
+    /// A clip that does not loop was played to its end (and held). Terminal. DeepMimic v2018
+    /// marks this case Fail; both bootstrap a value of 0.
+    Success,
+    /// The simulation exploded (a non-finite number or a body faster than the limit): the
+    /// episode is discarded and counted, as DeepMimic's `CheckValidEpisode`.
+    Invalid,
+}
+
+impl Done {
+    /// True for every end except [`Done::Running`].
+    pub fn is_done(self) -> bool {
+        self != Self::Running
+    }
+
+    /// True when the episode ends with a terminal state (no bootstrapping).
+    pub fn is_terminal(self) -> bool {
+        matches!(self, Self::Fail | Self::Success)
+    }
+
+    /// A short lowercase name, for logs and metrics.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Running => "running",
+            Self::Fail => "fail",
+            Self::TimeLimit => "time_limit",
+            Self::Success => "success",
+            Self::Invalid => "invalid",
+        }
+    }
+}
+
+/// What a control step observed, for [`check`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepObservation {
+    /// A fall-contact body touched the ground during the step.
+    pub fall_contact: bool,
+    /// The root left the ground's x/z bounds.
+    pub out_of_bounds: bool,
+    /// Every state number is finite and no body is faster than the limit.
+    pub valid: bool,
+    /// Episode time after the step (s).
+    pub elapsed_secs: f64,
+    /// The episode's time limit (s).
+    pub time_limit_secs: f64,
+    /// A non-looping clip has been played past its end and hold time.
+    pub clip_finished: bool,
+}
+
+/// Time slack when comparing against the time limit (s): control steps add up 1/30 s in
+/// floating point.
+pub const TIME_EPS_SECS: f64 = 1e-9;
+
+/// The episode's state after a step. Priority: invalid, fail, success, time limit.
+pub fn check(o: &StepObservation) -> Done {
+    if !o.valid {
+        Done::Invalid
+    } else if o.fall_contact || o.out_of_bounds {
+        Done::Fail
+    } else if o.clip_finished {
+        Done::Success
+    } else if o.elapsed_secs + TIME_EPS_SECS >= o.time_limit_secs {
+        Done::TimeLimit
+    } else {
+        Done::Running
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn base() -> StepObservation {
+        StepObservation {
+            fall_contact: false,
+            out_of_bounds: false,
+            valid: true,
+            elapsed_secs: 1.0,
+            time_limit_secs: 20.0,
+            clip_finished: false,
+        }
+    }
+
+    #[test]
+    fn priorities() {
+        assert_eq!(check(&base()), Done::Running);
+        // 600 steps of 1/30 s sum to 20 s only up to rounding: still a time limit.
+        let t: f64 = (0..600).map(|_| 1.0 / 30.0).sum();
+        assert_eq!(
+            check(&StepObservation {
+                elapsed_secs: t,
+                ..base()
+            }),
+            Done::TimeLimit
+        );
+        let fall = StepObservation {
+            fall_contact: true,
+            elapsed_secs: 20.0,
+            ..base()
+        };
+        assert_eq!(check(&fall), Done::Fail);
+        assert_eq!(
+            check(&StepObservation {
+                valid: false,
+                ..fall
+            }),
+            Done::Invalid
+        );
+        assert_eq!(
+            check(&StepObservation {
+                clip_finished: true,
+                ..base()
+            }),
+            Done::Success
+        );
+        assert!(Done::Fail.is_terminal() && !Done::TimeLimit.is_terminal());
+    }
+}

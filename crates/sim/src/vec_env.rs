@@ -1,0 +1,138 @@
+//! [`VecEnv`]: N environments stepped side by side in rayon threads, with flat preallocated
+//! buffers. Environment `i` owns its world and its random stream (seeded from the base seed
+//! and `i`), so the results do not depend on the number of threads.
+//!
+//! An environment whose episode ends is reset within the same step: `obs` then holds the new
+//! episode's first observation and `final_obs` the observation the episode ended on (needed
+//! to bootstrap the value after a time limit).
+
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+use crate::env::{EnvCounters, EnvModel, ImitationEnv, StepInfo};
+use crate::error::Result;
+use crate::termination::Done;
+
+/// The seed of environment `index` from the run's base `seed` (MimicKit: seed + 41 · rank).
+pub fn env_seed(seed: u64, index: usize) -> u64 {
+    seed.wrapping_add(41u64.wrapping_mul(index as u64))
+}
+
+/// N imitation environments.
+pub struct VecEnv {
+    envs: Vec<ImitationEnv>,
+    obs_dim: usize,
+    act_dim: usize,
+    obs: Vec<f32>,
+    final_obs: Vec<f32>,
+    infos: Vec<StepInfo>,
+}
+
+impl VecEnv {
+    /// `num_envs` environments of `model`, seeded from `seed`, each reset once.
+    pub fn new(model: Arc<EnvModel>, num_envs: usize, seed: u64) -> Result<Self> {
+        let obs_dim = model.obs_dim();
+        let act_dim = model.act_dim();
+        let envs = (0..num_envs)
+            .map(|i| ImitationEnv::new(Arc::clone(&model), env_seed(seed, i)))
+            .collect::<Result<Vec<_>>>()?;
+        let mut v = Self {
+            envs,
+            obs_dim,
+            act_dim,
+            obs: vec![0.0; num_envs * obs_dim],
+            final_obs: vec![0.0; num_envs * obs_dim],
+            infos: vec![StepInfo::default(); num_envs],
+        };
+        v.reset_all();
+        Ok(v)
+    }
+
+    /// Resets every environment.
+    pub fn reset_all(&mut self) {
+        let d = self.obs_dim;
+        self.envs
+            .par_iter_mut()
+            .zip(self.obs.par_chunks_mut(d))
+            .for_each(|(env, obs)| env.reset(obs));
+    }
+
+    /// Steps every environment with its slice of `actions` (physical units, `num_envs ×
+    /// act_dim`), resetting those that end.
+    pub fn step(&mut self, actions: &[f32]) {
+        let (d, a) = (self.obs_dim, self.act_dim);
+        assert_eq!(
+            actions.len(),
+            self.envs.len() * a,
+            "actions of the wrong size"
+        );
+        self.envs
+            .par_iter_mut()
+            .zip(self.obs.par_chunks_mut(d))
+            .zip(self.final_obs.par_chunks_mut(d))
+            .zip(self.infos.par_iter_mut())
+            .zip(actions.par_chunks(a))
+            .for_each(|((((env, obs), final_obs), info), act)| {
+                *info = env.step(act, obs);
+                if info.done != Done::Running {
+                    final_obs.copy_from_slice(obs);
+                    env.reset(obs);
+                }
+            });
+    }
+
+    /// Number of environments.
+    pub fn num_envs(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Observation size.
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+
+    /// Action size.
+    pub fn act_dim(&self) -> usize {
+        self.act_dim
+    }
+
+    /// Current observations, `num_envs × obs_dim`.
+    pub fn obs(&self) -> &[f32] {
+        &self.obs
+    }
+
+    /// For environments whose episode ended in the last step: the last observation of that
+    /// episode (`num_envs × obs_dim`; other rows are stale).
+    pub fn final_obs(&self) -> &[f32] {
+        &self.final_obs
+    }
+
+    /// Reward and end state of each environment's last step.
+    pub fn infos(&self) -> &[StepInfo] {
+        &self.infos
+    }
+
+    /// The environments (for measurements and the viewer).
+    pub fn envs(&self) -> &[ImitationEnv] {
+        &self.envs
+    }
+
+    /// Sets every environment's time limit for the episodes they start next (s).
+    pub fn set_time_limit_secs(&mut self, secs: f64) {
+        for e in &mut self.envs {
+            e.set_time_limit_secs(secs);
+        }
+    }
+
+    /// Counters summed over the environments.
+    pub fn counters(&self) -> EnvCounters {
+        self.envs.iter().fold(EnvCounters::default(), |mut acc, e| {
+            let c = e.counters();
+            acc.episodes += c.episodes;
+            acc.invalid_episodes += c.invalid_episodes;
+            acc.steps += c.steps;
+            acc
+        })
+    }
+}

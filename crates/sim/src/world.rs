@@ -1,0 +1,604 @@
+//! [`SimWorld`]: one character in its own rapier3d world. This is the only module that names
+//! rapier types; everything it hands out is plain data ([`CharState`], joint targets, contact
+//! flags).
+//!
+//! Model (see ../shared/docs/rapier-notes.md for the measurements behind each choice):
+//! - the character is one reduced-coordinate multibody: a free root, spherical and revolute
+//!   joints; a fixed joint becomes an extra collider on its parent's link;
+//! - each rigid body's frame is its joint frame; its collider sits at the body offset and
+//!   carries the body's mass (inertia from the shape);
+//! - revolute joints turn about local z with hard limits; spherical joints have none;
+//! - friction pairs multiply (0.9 × 0.9 = 0.81, as Bullet), restitution 0, no sleeping,
+//!   parent–child contacts off, other self-contacts on, a static half-space ground at y = 0;
+//! - rapier's default joint damping (0.1 on angular DoFs) is zeroed; PD sets its own.
+
+use glam::{Quat, Vec3};
+use motion::math::quat_to_rotvec;
+use motion::{Character, JointKind, Kinematics, Pose, PoseVel, Shape};
+use rapier3d::prelude::{
+    CoefficientCombineRule, ColliderBuilder, ColliderHandle, MultibodyIndex, RevoluteJointBuilder,
+    RigidBodyBuilder, RigidBodyHandle, SharedShape, SphericalJointBuilder,
+};
+use rapier3d::prelude::{PhysicsWorld, Pose as RPose};
+
+use crate::config::{PdMethod, SimConfig};
+use crate::error::{Error, Result};
+use crate::pd::{self, JointTarget};
+use crate::state::CharState;
+
+/// Gravity (m/s²), DeepMimic's value.
+pub const GRAVITY_M_PER_S2: f32 = 9.8;
+
+/// A body counts as touching the ground when a contact point is this close (m), as Bullet's
+/// contact manager in DeepMimic.
+pub const CONTACT_DIST_M: f32 = 0.001;
+
+const GROUND_USER_DATA: u128 = u128::MAX;
+
+#[derive(Clone, Debug)]
+struct JointSlot {
+    kind: JointKind,
+    /// The rigid body carrying this joint's body (the parent's, for fixed joints).
+    body: RigidBodyHandle,
+    /// The joint's multibody link id (the carrier's, for fixed joints).
+    link_id: usize,
+    /// First generalized DoF of this joint in the multibody.
+    assembly_id: usize,
+    /// Joint origin in the carrier's frame (zero unless fixed).
+    joint_local_m: Vec3,
+    /// Body centre in the carrier's frame.
+    body_local_m: Vec3,
+    /// The parent joint's carrier body (root: itself).
+    parent_body: RigidBodyHandle,
+    kp: f32,
+    kd: f32,
+    torque_limit_nm: Option<f32>,
+}
+
+/// Torques of the last physics step, for diagnostics and the torque-limit measurement.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TorqueReport {
+    /// Per joint, the norm of the PD torque of the last step (N·m), from the end-of-step
+    /// velocity; 0 for unactuated joints.
+    pub torque_nm: Vec<f32>,
+}
+
+/// Whether the root moves freely or is held in place.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RootMode {
+    /// A free-floating root (6 DoF), the normal case.
+    Free,
+    /// The root body is fixed where [`SimWorld::set_state`] puts it (28 DoF for humanoid3d);
+    /// used to measure PD tracking without balance.
+    Pinned,
+}
+
+/// One simulated character.
+pub struct SimWorld {
+    world: PhysicsWorld,
+    slots: Vec<JointSlot>,
+    multibody: MultibodyIndex,
+    ground: ColliderHandle,
+    root_mode: RootMode,
+    pd_method: PdMethod,
+    dt_secs: f32,
+    /// Per joint: PD error and gain scale of the last [`SimWorld::apply_pd`] (scratch).
+    last_error: Vec<Vec3>,
+    last_scale: Vec<f32>,
+    /// Per joint: ground contact after the last step.
+    ground_contact: Vec<bool>,
+}
+
+fn collider_for(shape: &Shape) -> ColliderBuilder {
+    match *shape {
+        Shape::Sphere { radius_m } => ColliderBuilder::ball(radius_m),
+        Shape::Capsule { radius_m, length_m } => {
+            ColliderBuilder::capsule_y(0.5 * length_m, radius_m)
+        }
+        Shape::Box { size_m } => {
+            ColliderBuilder::cuboid(0.5 * size_m.x, 0.5 * size_m.y, 0.5 * size_m.z)
+        }
+        Shape::Cylinder { radius_m, length_m } => {
+            ColliderBuilder::cylinder(0.5 * length_m, radius_m)
+        }
+    }
+}
+
+impl SimWorld {
+    /// Builds `character` (after [`crate::prepare_character`]) standing in its rest pose.
+    pub fn new(character: &Character, config: &SimConfig, root_mode: RootMode) -> Result<Self> {
+        config.validate()?;
+        let dt_secs = (1.0 / config.sim_hz) as f32;
+        let mut w = PhysicsWorld::new();
+        w.gravity = Vec3::new(0.0, -GRAVITY_M_PER_S2, 0.0);
+        w.integration_parameters.dt = dt_secs;
+        w.integration_parameters.num_solver_iterations = config.solver_iterations;
+
+        let ground_body = w.insert_body(RigidBodyBuilder::fixed());
+        let ground = w.insert_collider(
+            ColliderBuilder::new(SharedShape::halfspace(Vec3::Y))
+                .friction(config.friction)
+                .friction_combine_rule(CoefficientCombineRule::Multiply)
+                .restitution(0.0)
+                .user_data(GROUND_USER_DATA),
+            Some(ground_body),
+        );
+
+        let rest = Pose::rest(character);
+        let mut kin = Kinematics::new(character);
+        kin.compute(character, &rest);
+
+        let mut slots: Vec<JointSlot> = Vec::with_capacity(character.num_joints());
+        for (j, joint) in character.joints.iter().enumerate() {
+            let body = &character.bodies[j];
+            let collider = collider_for(&body.shape)
+                .mass(body.mass_kg)
+                .friction(config.friction)
+                .friction_combine_rule(CoefficientCombineRule::Multiply)
+                .restitution(0.0)
+                .user_data(j as u128);
+            let slot = match (joint.kind, joint.parent) {
+                (JointKind::Free, None) => {
+                    let t = kin.world_from_joint[j];
+                    let builder = match root_mode {
+                        RootMode::Free => RigidBodyBuilder::dynamic(),
+                        RootMode::Pinned => RigidBodyBuilder::fixed(),
+                    };
+                    let rb = w.insert_body(
+                        builder
+                            .pose(RPose::from_parts(t.translation, t.rotation))
+                            .can_sleep(false),
+                    );
+                    w.insert_collider(collider.translation(body.offset_m), Some(rb));
+                    JointSlot {
+                        kind: joint.kind,
+                        body: rb,
+                        link_id: 0,
+                        assembly_id: 0,
+                        joint_local_m: Vec3::ZERO,
+                        body_local_m: body.offset_m,
+                        parent_body: rb,
+                        kp: 0.0,
+                        kd: 0.0,
+                        torque_limit_nm: None,
+                    }
+                }
+                (JointKind::Fixed, Some(p)) => {
+                    let parent = slots[p].clone();
+                    let joint_local_m = parent.joint_local_m + joint.offset_m;
+                    let body_local_m = joint_local_m + body.offset_m;
+                    w.insert_collider(collider.translation(body_local_m), Some(parent.body));
+                    JointSlot {
+                        kind: joint.kind,
+                        body: parent.body,
+                        link_id: parent.link_id,
+                        assembly_id: 0,
+                        joint_local_m,
+                        body_local_m,
+                        parent_body: parent.body,
+                        kp: 0.0,
+                        kd: 0.0,
+                        torque_limit_nm: None,
+                    }
+                }
+                (JointKind::Spherical | JointKind::Revolute, Some(p)) => {
+                    let parent = slots[p].clone();
+                    let t = kin.world_from_joint[j];
+                    let rb = w.insert_body(
+                        RigidBodyBuilder::dynamic()
+                            .pose(RPose::from_parts(t.translation, t.rotation))
+                            .can_sleep(false),
+                    );
+                    w.insert_collider(collider.translation(body.offset_m), Some(rb));
+                    let anchor1 = parent.joint_local_m + joint.offset_m;
+                    let handle = if joint.kind == JointKind::Spherical {
+                        w.insert_multibody_joint(
+                            parent.body,
+                            rb,
+                            SphericalJointBuilder::new()
+                                .local_anchor1(anchor1)
+                                .local_anchor2(Vec3::ZERO)
+                                .contacts_enabled(false),
+                        )
+                    } else {
+                        let mut b = RevoluteJointBuilder::new(Vec3::Z)
+                            .local_anchor1(anchor1)
+                            .local_anchor2(Vec3::ZERO)
+                            .contacts_enabled(false);
+                        if let Some([lo, hi]) = joint.limits_rad.first().copied()
+                            && lo < hi
+                        {
+                            b = b.limits([lo, hi]);
+                        }
+                        w.insert_multibody_joint(parent.body, rb, b)
+                    };
+                    if handle.is_none() {
+                        return Err(Error::Mismatch(format!(
+                            "rapier refused the multibody joint {:?}",
+                            joint.name
+                        )));
+                    }
+                    JointSlot {
+                        kind: joint.kind,
+                        body: rb,
+                        link_id: 0,
+                        assembly_id: 0,
+                        joint_local_m: Vec3::ZERO,
+                        body_local_m: body.offset_m,
+                        parent_body: parent.body,
+                        kp: joint.kp_nm_per_rad,
+                        kd: joint.kd_nm_s_per_rad,
+                        torque_limit_nm: joint.torque_limit_nm,
+                    }
+                }
+                (kind, parent) => {
+                    return Err(Error::Mismatch(format!(
+                        "joint {:?}: a {} joint {} cannot be simulated",
+                        joint.name,
+                        kind.as_str(),
+                        if parent.is_some() {
+                            "with a parent"
+                        } else {
+                            "without a parent"
+                        }
+                    )));
+                }
+            };
+            slots.push(slot);
+        }
+
+        let root_link = w
+            .multibody_joints
+            .rigid_body_link(slots[0].body)
+            .copied()
+            .ok_or_else(|| Error::Mismatch("the character has no movable joints".into()))?;
+        let multibody = root_link.multibody;
+        for slot in &mut slots {
+            if slot.kind == JointKind::Fixed {
+                continue;
+            }
+            let link = w
+                .multibody_joints
+                .rigid_body_link(slot.body)
+                .copied()
+                .ok_or_else(|| Error::Mismatch("a body is not part of the multibody".into()))?;
+            if link.multibody != multibody {
+                return Err(Error::Mismatch(
+                    "the character's joints form more than one tree".into(),
+                ));
+            }
+            slot.link_id = link.id;
+        }
+        // Fixed joints carry their parent's link id, copied before ids were known.
+        for j in 0..slots.len() {
+            if slots[j].kind == JointKind::Fixed {
+                let carrier = slots[j].body;
+                if let Some(s) = slots
+                    .iter()
+                    .find(|s| s.body == carrier && s.kind != JointKind::Fixed)
+                {
+                    slots[j].link_id = s.link_id;
+                }
+            }
+        }
+
+        let mb = w
+            .multibody_joints
+            .get_multibody_mut(multibody)
+            .ok_or_else(|| Error::Mismatch("multibody vanished".into()))?;
+        if mb.root().rigid_body_handle() != slots[0].body {
+            return Err(Error::Mismatch(
+                "the multibody's root is not the character's root".into(),
+            ));
+        }
+        // The root's DoFs (6 free, 0 pinned) are settled by the first forward kinematics;
+        // assembly ids are read after it.
+        mb.forward_kinematics(&w.bodies, true);
+        mb.damping_mut().fill(0.0);
+        for slot in &mut slots {
+            if matches!(slot.kind, JointKind::Spherical | JointKind::Revolute)
+                && let Some(link) = mb.link(slot.link_id)
+            {
+                slot.assembly_id = link.assembly_id();
+            }
+        }
+        for slot in &slots {
+            let n = match slot.kind {
+                JointKind::Spherical => 3,
+                JointKind::Revolute => 1,
+                _ => 0,
+            };
+            for i in 0..n {
+                mb.damping_mut()[slot.assembly_id + i] = slot.kd;
+            }
+        }
+
+        let n = character.num_joints();
+        let mut out = Self {
+            world: w,
+            slots,
+            multibody,
+            ground,
+            root_mode,
+            pd_method: config.pd_method,
+            dt_secs,
+            last_error: vec![Vec3::ZERO; n],
+            last_scale: vec![1.0; n],
+            ground_contact: vec![false; n],
+        };
+        let vel = PoseVel::zero(character);
+        kin.compute_with_vel(character, &rest, &vel);
+        out.set_state(&rest, &vel, &kin);
+        Ok(out)
+    }
+
+    /// Physics step length (s).
+    pub fn dt_secs(&self) -> f32 {
+        self.dt_secs
+    }
+
+    /// Total generalized DoF of the multibody (34 for humanoid3d with a free root).
+    pub fn dof(&self) -> usize {
+        self.world
+            .multibody_joints
+            .get_multibody(self.multibody)
+            .map_or(0, |mb| mb.ndofs())
+    }
+
+    /// Sets the character to `pose` moving with `vel`; `kin` must hold
+    /// [`Kinematics::compute_with_vel`] of exactly that pose and velocity.
+    pub fn set_state(&mut self, pose: &Pose, vel: &PoseVel, kin: &Kinematics) {
+        let w = &mut self.world;
+        let root = &self.slots[0];
+        if let Some(rb) = w.bodies.get_mut(root.body) {
+            rb.set_position(RPose::from_parts(pose.root_pos_m, pose.root_rot), true);
+        }
+        let Some(mb) = w.multibody_joints.get_multibody_mut(self.multibody) else {
+            return;
+        };
+        mb.forward_kinematics(&w.bodies, true);
+        for (j, slot) in self.slots.iter().enumerate() {
+            let Some(link) = mb.link_mut(slot.link_id) else {
+                continue;
+            };
+            match (slot.kind, pose.joints[j]) {
+                (JointKind::Spherical, motion::JointCoord::Rotation(q)) => {
+                    let d = quat_to_rotvec(q * link.joint.joint_rot().conjugate());
+                    link.joint.apply_displacement(&[d.x, d.y, d.z]);
+                }
+                (JointKind::Revolute, motion::JointCoord::Angle(a)) => {
+                    let d = a - link.joint.coords()[3];
+                    link.joint.apply_displacement(&[d]);
+                }
+                _ => {}
+            }
+        }
+        mb.forward_kinematics(&w.bodies, true);
+        mb.update_rigid_bodies(&mut w.bodies, true);
+
+        // Generalized velocities: root = (COM linear, angular) in the world; spherical = the
+        // angular velocity in the parent joint frame; revolute = the angle rate.
+        let root_com = w
+            .bodies
+            .get(root.body)
+            .map_or(Vec3::ZERO, |rb| rb.center_of_mass());
+        let v_root = kin.joint_lin_vel_m_per_s[0]
+            + kin.ang_vel_rad_per_s[0].cross(root_com - kin.world_from_joint[0].translation);
+        {
+            let mut gv = mb.generalized_velocity_mut();
+            if self.root_mode == RootMode::Free {
+                let w0 = vel.root_ang_rad_per_s;
+                for (i, x) in [v_root.x, v_root.y, v_root.z, w0.x, w0.y, w0.z]
+                    .into_iter()
+                    .enumerate()
+                {
+                    gv[i] = x;
+                }
+            }
+            for (j, slot) in self.slots.iter().enumerate() {
+                match (slot.kind, pose.joints[j], vel.joints[j]) {
+                    (
+                        JointKind::Spherical,
+                        motion::JointCoord::Rotation(q),
+                        motion::JointRate::Angular(wl),
+                    ) => {
+                        let wp = q * wl;
+                        gv[slot.assembly_id] = wp.x;
+                        gv[slot.assembly_id + 1] = wp.y;
+                        gv[slot.assembly_id + 2] = wp.z;
+                    }
+                    (JointKind::Revolute, _, motion::JointRate::Angle(r)) => {
+                        gv[slot.assembly_id] = r;
+                    }
+                    _ => {}
+                }
+            }
+        }
+        // Body velocities, so that a state read right away sees them too.
+        for (j, slot) in self.slots.iter().enumerate() {
+            if slot.kind == JointKind::Fixed || (j == 0 && self.root_mode == RootMode::Pinned) {
+                continue;
+            }
+            if let Some(rb) = w.bodies.get_mut(slot.body) {
+                let com = rb.center_of_mass();
+                let wj = kin.ang_vel_rad_per_s[j];
+                let v = kin.joint_lin_vel_m_per_s[j]
+                    + wj.cross(com - kin.world_from_joint[j].translation);
+                rb.set_linvel(v, true);
+                rb.set_angvel(wj, true);
+                rb.reset_forces(true);
+                rb.reset_torques(true);
+            }
+        }
+        self.ground_contact.fill(false);
+    }
+
+    /// Reads the character's state into `out` (sized by [`CharState::new`]).
+    pub fn read_state(&self, out: &mut CharState) {
+        for (j, slot) in self.slots.iter().enumerate() {
+            let Some(rb) = self.world.bodies.get(slot.body) else {
+                continue;
+            };
+            let p = rb.position();
+            let joint_pos = p.transform_point(slot.joint_local_m);
+            let body_pos = p.transform_point(slot.body_local_m);
+            out.joint_pos_m[j] = joint_pos;
+            out.joint_lin_vel_m_per_s[j] = rb.velocity_at_point(joint_pos);
+            out.body_pos_m[j] = body_pos;
+            out.body_rot[j] = p.rotation;
+            out.body_lin_vel_m_per_s[j] = rb.velocity_at_point(body_pos);
+            out.body_ang_vel_rad_per_s[j] = rb.angvel();
+        }
+    }
+
+    /// Sets this physics step's PD forces toward `targets` (one per joint). Call before every
+    /// [`SimWorld::step`].
+    pub fn apply_pd(&mut self, targets: &[JointTarget]) {
+        let w = &mut self.world;
+        let Some(mb) = w.multibody_joints.get_multibody_mut(self.multibody) else {
+            return;
+        };
+        let dt = self.dt_secs;
+        let explicit = self.pd_method == PdMethod::ExplicitPImplicitD;
+        if explicit {
+            for slot in &self.slots {
+                if let Some(rb) = w.bodies.get_mut(slot.body) {
+                    rb.reset_torques(false);
+                }
+            }
+        }
+        for (j, slot) in self.slots.iter().enumerate() {
+            let (error, vel, dofs) = {
+                let Some(link) = mb.link(slot.link_id) else {
+                    continue;
+                };
+                let gv = mb.generalized_velocity();
+                match (slot.kind, targets.get(j).copied()) {
+                    (JointKind::Spherical, Some(JointTarget::Rotation(q))) => (
+                        pd::spherical_error(q, link.joint.joint_rot()),
+                        Vec3::new(
+                            gv[slot.assembly_id],
+                            gv[slot.assembly_id + 1],
+                            gv[slot.assembly_id + 2],
+                        ),
+                        3,
+                    ),
+                    (JointKind::Revolute, Some(JointTarget::Angle(a))) => (
+                        Vec3::new(a - link.joint.coords()[3], 0.0, 0.0),
+                        Vec3::new(gv[slot.assembly_id], 0.0, 0.0),
+                        1,
+                    ),
+                    _ => continue,
+                }
+            };
+            let scale = match self.pd_method {
+                PdMethod::Spring => 1.0,
+                PdMethod::SpringLimited => {
+                    let t = pd::predicted_torque(slot.kp, slot.kd, error, vel, dt);
+                    pd::limit_scale(t.length(), slot.torque_limit_nm)
+                }
+                PdMethod::ExplicitPImplicitD => {
+                    pd::limit_scale(slot.kp * error.length(), slot.torque_limit_nm)
+                }
+            };
+            self.last_error[j] = error;
+            self.last_scale[j] = scale;
+            let Some(link) = mb.link_mut(slot.link_id) else {
+                continue;
+            };
+            let coords = link.joint.coords();
+            if explicit {
+                // The P torque acts on the joint as a couple: +τ on the child, −τ on the
+                // parent, in the world frame (the joint's DoFs live in the parent frame).
+                let tau_local = if dofs == 3 {
+                    slot.kp * scale * error
+                } else {
+                    Vec3::new(0.0, 0.0, slot.kp * scale * error.x)
+                };
+                let parent_rot = w
+                    .bodies
+                    .get(slot.parent_body)
+                    .map_or(Quat::IDENTITY, |rb| *rb.rotation());
+                let tau_world = parent_rot * tau_local;
+                if let Some(rb) = w.bodies.get_mut(slot.body) {
+                    rb.add_torque(tau_world, false);
+                }
+                if let Some(rb) = w.bodies.get_mut(slot.parent_body) {
+                    rb.add_torque(-tau_world, false);
+                }
+            } else {
+                for i in 0..dofs {
+                    link.joint
+                        .set_spring(3 + i, slot.kp * scale, coords[3 + i] + error[i]);
+                }
+                let damping = mb.damping_mut();
+                for i in 0..dofs {
+                    damping[slot.assembly_id + i] = slot.kd * scale;
+                }
+            }
+        }
+    }
+
+    /// Advances one physics step and refreshes the ground-contact flags.
+    pub fn step(&mut self) {
+        self.world.step();
+        self.ground_contact.fill(false);
+        for pair in self.world.narrow_phase.contact_pairs_with(self.ground) {
+            let other = if pair.collider1 == self.ground {
+                pair.collider2
+            } else {
+                pair.collider1
+            };
+            let touching = pair
+                .manifolds()
+                .iter()
+                .any(|m| m.points.iter().any(|p| p.dist <= CONTACT_DIST_M));
+            if !touching {
+                continue;
+            }
+            if let Some(c) = self.world.colliders.get(other) {
+                let j = c.user_data as usize;
+                if let Some(flag) = self.ground_contact.get_mut(j) {
+                    *flag = true;
+                }
+            }
+        }
+    }
+
+    /// Per joint: whether its body touched the ground in the last step.
+    pub fn ground_contact(&self) -> &[bool] {
+        &self.ground_contact
+    }
+
+    /// PD torque norms of the last step, computed from the end-of-step joint velocities
+    /// (`τ = s·kp·(e − dt·v⁺) − s·kd·v⁺` for the implicit methods; explicit P + implicit D for
+    /// the other).
+    pub fn torque_report(&self, out: &mut TorqueReport) {
+        out.torque_nm.resize(self.slots.len(), 0.0);
+        let Some(mb) = self.world.multibody_joints.get_multibody(self.multibody) else {
+            return;
+        };
+        let gv = mb.generalized_velocity();
+        for (j, slot) in self.slots.iter().enumerate() {
+            let v = match slot.kind {
+                JointKind::Spherical => Vec3::new(
+                    gv[slot.assembly_id],
+                    gv[slot.assembly_id + 1],
+                    gv[slot.assembly_id + 2],
+                ),
+                JointKind::Revolute => Vec3::new(gv[slot.assembly_id], 0.0, 0.0),
+                _ => {
+                    out.torque_nm[j] = 0.0;
+                    continue;
+                }
+            };
+            let s = self.last_scale[j];
+            let e = self.last_error[j];
+            let t = match self.pd_method {
+                PdMethod::ExplicitPImplicitD => slot.kp * s * e - slot.kd * v,
+                _ => s * pd::predicted_torque(slot.kp, slot.kd, e, v, self.dt_secs),
+            };
+            out.torque_nm[j] = t.length();
+        }
+    }
+}

@@ -1,0 +1,73 @@
+//! Shared helpers of the sim crate's integration tests.
+#![allow(dead_code, reason = "each test file uses a different subset")]
+#![allow(
+    clippy::unwrap_used,
+    reason = "test code: a failed unwrap is a failed test"
+)]
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use motion::{Character, MotionClip};
+use sim::{EnvModel, EpisodeConfig, RewardConfig, SimConfig};
+
+/// The repository root.
+pub fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Our humanoid definition (in git).
+pub fn humanoid() -> Character {
+    motion::character_toml::load(&repo_root().join("data/characters/humanoid3d.toml")).unwrap()
+}
+
+/// A DeepMimic humanoid clip by short name (`walk`, `run`, …): the copy `scripts/setup-data.sh`
+/// extracts into data/motions, else the one in ../shared/data; `None` after printing why the
+/// test is skipped when neither exists.
+pub fn clip(test: &str, name: &str) -> Option<MotionClip> {
+    let file = format!("humanoid3d_{name}.txt");
+    let candidates = [
+        repo_root().join("data/motions").join(&file),
+        repo_root()
+            .join("../shared/data/deepmimic/motions")
+            .join(&file),
+    ];
+    for p in &candidates {
+        if p.is_file() {
+            return Some(motion::deepmimic::load_clip(p, &humanoid()).unwrap());
+        }
+    }
+    println!(
+        "SKIP {test}: {file} is in neither data/motions (run scripts/setup-data.sh) nor ../shared/data"
+    );
+    None
+}
+
+/// The walk environment model with `sim` settings and default episode and reward.
+pub fn walk_model(test: &str, sim: SimConfig, episode: EpisodeConfig) -> Option<Arc<EnvModel>> {
+    let clip = clip(test, "walk")?;
+    Some(Arc::new(
+        EnvModel::new(&humanoid(), clip, sim, episode, &RewardConfig::default()).unwrap(),
+    ))
+}
+
+/// A two-frame clip holding `pose` still for 1 s (for tests of standing and falling).
+pub fn still_clip(pose: motion::Pose, loop_mode: motion::LoopMode) -> MotionClip {
+    MotionClip::new(
+        "still pose",
+        loop_mode,
+        vec![pose.clone(), pose],
+        vec![1.0, 1.0],
+        6.0,
+    )
+    .unwrap()
+}
+
+/// The rest pose with feet flat on the ground (lowest point `clearance_m` above it).
+pub fn standing_pose(c: &Character, clearance_m: f32) -> motion::Pose {
+    let mut pose = motion::Pose::rest(c);
+    let mut kin = motion::Kinematics::new(c);
+    kin.compute(c, &pose);
+    pose.root_pos_m.y = clearance_m - kin.lowest_y(c, 0..c.num_joints());
+    pose
+}

@@ -1,0 +1,104 @@
+//! Setting the simulation to a clip pose reproduces the motion crate's forward kinematics.
+//!
+//! Expected numbers: `motion::Kinematics` of the same pose, which matches PyBullet 3.2.7's
+//! `getLinkState` on humanoid.urdf to 1e-4 m (crates/motion/tests/fk_pybullet.rs). Tolerance
+//! 1e-5 m (issue 3); rapier-notes §3 measured 2e-7 m for its reset path.
+#![allow(clippy::unwrap_used, reason = "test code")]
+
+mod common;
+
+use motion::Kinematics;
+use sim::{CharState, RootMode, SimConfig, SimWorld};
+
+#[test]
+fn set_state_reproduces_motion_fk() {
+    let Some(clip) = common::clip("set_state_reproduces_motion_fk", "walk") else {
+        return;
+    };
+    let c = common::humanoid();
+    let cfg = SimConfig::default();
+    let mut world = SimWorld::new(&c, &cfg, RootMode::Free).unwrap();
+    assert_eq!(world.dof(), 34, "humanoid3d has 34 DoF with a free root");
+    let mut kin = Kinematics::new(&c);
+    let mut state = CharState::new(&c);
+    let mut expected = CharState::new(&c);
+    let mut worst = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
+    for &t in &[0.0, 0.1, 0.37, 0.8, 1.2, 2.9] {
+        let pose = clip.sample_pose(t);
+        let vel = clip.sample_vel(t);
+        kin.compute_with_vel(&c, &pose, &vel);
+        world.set_state(&pose, &vel, &kin);
+        world.read_state(&mut state);
+        expected.copy_from_kinematics(&kin);
+        for j in 0..c.num_joints() {
+            worst.0 = worst
+                .0
+                .max((state.body_pos_m[j] - expected.body_pos_m[j]).length());
+            worst.0 = worst
+                .0
+                .max((state.joint_pos_m[j] - expected.joint_pos_m[j]).length());
+            worst.1 = worst.1.max(motion::math::quat_angle(
+                state.body_rot[j] * expected.body_rot[j].conjugate(),
+            ));
+            worst.2 = worst
+                .2
+                .max((state.body_lin_vel_m_per_s[j] - expected.body_lin_vel_m_per_s[j]).length());
+            worst.3 = worst.3.max(
+                (state.body_ang_vel_rad_per_s[j] - expected.body_ang_vel_rad_per_s[j]).length(),
+            );
+        }
+    }
+    println!(
+        "worst: position {:.2e} m, rotation {:.2e} rad, lin vel {:.2e} m/s, ang vel {:.2e} rad/s",
+        worst.0, worst.1, worst.2, worst.3
+    );
+    assert!(worst.0 < 1e-5, "body position differs by {} m", worst.0);
+    assert!(worst.1 < 1e-5, "body rotation differs by {} rad", worst.1);
+    assert!(worst.2 < 1e-4, "body velocity differs by {} m/s", worst.2);
+    assert!(
+        worst.3 < 1e-4,
+        "body angular velocity differs by {} rad/s",
+        worst.3
+    );
+}
+
+#[test]
+fn reset_copies_the_reference_and_lifts_out_of_the_ground() {
+    let Some(model) = common::walk_model(
+        "reset_copies_the_reference_and_lifts_out_of_the_ground",
+        SimConfig::default(),
+        sim::EpisodeConfig::default(),
+    ) else {
+        return;
+    };
+    let c = &model.character;
+    let mut env = sim::ImitationEnv::new(model.clone(), 7).unwrap();
+    let mut obs = vec![0.0; model.obs_dim()];
+    assert_eq!(obs.len(), 197);
+    for &t in &[0.0, 0.5, 1.0] {
+        env.reset_at(t, &mut obs);
+        let s = env.state();
+        let r = env.reference().state();
+        // RSI: root x, z at the origin, the reference moved onto the character.
+        assert!(s.root_pos_m().x.abs() < 1e-6 && s.root_pos_m().z.abs() < 1e-6);
+        for j in 0..c.num_joints() {
+            assert!((s.body_pos_m[j] - r.body_pos_m[j]).length() < 1e-5);
+        }
+        // Every body clears the ground by at least 1 mm (less a float ulp).
+        let mut lowest = f32::INFINITY;
+        for j in 0..c.num_joints() {
+            let t = motion::Transform::new(s.body_pos_m[j], s.body_rot[j]);
+            lowest = lowest.min(c.bodies[j].shape.lowest_y(&t));
+        }
+        assert!(lowest >= 0.001 - 1e-5, "lowest point {lowest} m");
+        // Phase = t / 1.2666 s (walk duration, deepmimic-spec.md §3 table).
+        assert!(
+            (obs[0] - (t / 1.26660) as f32).abs() < 1e-3,
+            "phase {}",
+            obs[0]
+        );
+        // The imitation reward of the initial state against itself is 1 in every term.
+        let terms = model.reward.compute(c, s, r, 0.0, 0.0);
+        assert!((terms.total - 1.0).abs() < 1e-5, "{terms:?}");
+    }
+}
