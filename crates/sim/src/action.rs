@@ -203,6 +203,10 @@ mod tests {
     }
 
     #[test]
+    #[allow(
+        clippy::approx_constant,
+        reason = "6.28 is the spec table's 2·(0 − (−3.14)), not τ"
+    )]
     fn humanoid_dimensions_and_spec_table() {
         let c = humanoid();
         let a = ActionSpace::new(&c, ActionEncoding::AxisAngle);

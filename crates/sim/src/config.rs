@@ -49,11 +49,42 @@ fn one() -> f32 {
     1.0
 }
 
+/// rapier settings that trade accuracy for speed; the measured effect of each is in
+/// docs/PERFORMANCE.md.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PhysicsTuning {
+    /// rapier's position-stabilization iterations per substep. Default 1 (rapier's).
+    pub stabilization_iterations: usize,
+    /// Distance (m) within which rapier creates (speculative) contacts; at least
+    /// `world::CONTACT_DIST_M` so that ground contacts are seen. Default 0.005: contacts are
+    /// still predicted for bodies approaching at 3 m/s at 600 Hz, and it is 4% faster than
+    /// rapier's 0.02 (docs/PERFORMANCE.md).
+    pub prediction_distance_m: f32,
+    /// rapier's contact clustering (merges nearby manifolds). Default true (rapier's).
+    pub contact_clustering: bool,
+    /// Collisions between the character's own non-adjacent bodies. Default true (as
+    /// DeepMimic; parent–child pairs never collide).
+    pub self_collisions: bool,
+}
+
+impl Default for PhysicsTuning {
+    fn default() -> Self {
+        Self {
+            stabilization_iterations: 1,
+            prediction_distance_m: 0.005,
+            contact_clustering: true,
+            self_collisions: true,
+        }
+    }
+}
+
 /// The physics and control section, `[sim]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SimConfig {
-    /// Physics rate (Hz). Default 600: chosen by measurement, see docs/PERFORMANCE.md.
+    /// Physics rate (Hz). Default 240: the cheapest rate whose root-pinned tracking error on
+    /// the walk clip stays within 10% of 1200 Hz's (measured in docs/PERFORMANCE.md).
     pub sim_hz: f64,
     /// Policy (control) rate (Hz); `sim_hz` must be a whole multiple of it. Default 30.
     pub control_hz: f64,
@@ -77,12 +108,14 @@ pub struct SimConfig {
     pub max_body_speed: f32,
     /// Per-body mass and gain changes. Default none.
     pub body_overrides: Vec<BodyOverride>,
+    /// rapier speed/accuracy settings (`[sim.tuning]`).
+    pub tuning: PhysicsTuning,
 }
 
 impl Default for SimConfig {
     fn default() -> Self {
         Self {
-            sim_hz: 600.0,
+            sim_hz: 240.0,
             control_hz: 30.0,
             solver_iterations: 1,
             friction: 0.9,
@@ -108,6 +141,7 @@ impl Default for SimConfig {
             ground_half_extent_m: 50.0,
             max_body_speed: 100.0,
             body_overrides: Vec::new(),
+            tuning: PhysicsTuning::default(),
         }
     }
 }
@@ -154,6 +188,20 @@ impl SimConfig {
             return Err(Error::config(
                 "sim.ground_half_extent_m",
                 "must be a positive number",
+            ));
+        }
+        if self.tuning.stabilization_iterations > 16 {
+            return Err(Error::config(
+                "sim.tuning.stabilization_iterations",
+                "must be between 0 and 16",
+            ));
+        }
+        if !(self.tuning.prediction_distance_m.is_finite()
+            && self.tuning.prediction_distance_m >= 0.001)
+        {
+            return Err(Error::config(
+                "sim.tuning.prediction_distance_m",
+                "must be at least 0.001 m (the ground-contact distance)",
             ));
         }
         if !(self.max_body_speed.is_finite() && self.max_body_speed > 0.0) {
@@ -361,9 +409,9 @@ mod tests {
     #[test]
     fn substeps_must_divide() {
         let mut c = SimConfig::default();
-        assert_eq!(c.substeps().ok(), Some(20));
-        c.sim_hz = 240.0;
         assert_eq!(c.substeps().ok(), Some(8));
+        c.sim_hz = 600.0;
+        assert_eq!(c.substeps().ok(), Some(20));
         c.sim_hz = 250.0;
         let e = c
             .substeps()

@@ -8,6 +8,7 @@
 //! across a teleport; a fresh world makes resets reproducible, and costs tens of µs).
 
 use std::sync::Arc;
+use std::time::Instant;
 
 use glam::Vec3;
 use motion::{Character, Kinematics, LoopMode, MotionClip, Pose, PoseVel};
@@ -115,6 +116,9 @@ pub struct EnvCounters {
     pub invalid_episodes: u64,
     /// Control steps taken.
     pub steps: u64,
+    /// Wall time spent inside the physics step (`world.step()`), in nanoseconds. The rest of
+    /// a control step is the environment's own work (PD targets, state, reward, resets).
+    pub physics_nanos: u64,
 }
 
 /// One imitation environment.
@@ -219,7 +223,9 @@ impl ImitationEnv {
         let mut fall_contact = false;
         for _ in 0..m.substeps {
             self.world.apply_pd(&self.targets);
+            let t0 = Instant::now();
             self.world.step();
+            self.counters.physics_nanos += t0.elapsed().as_nanos() as u64;
             fall_contact |= self
                 .world
                 .ground_contact()

@@ -27,8 +27,8 @@ pub mod world;
 pub use action::ActionSpace;
 pub use character::prepare_character;
 pub use config::{
-    ActionEncoding, BodyOverride, EpisodeConfig, PdMethod, RewardConfig, RewardFormula,
-    RewardTermValues, SimConfig,
+    ActionEncoding, BodyOverride, EpisodeConfig, PdMethod, PhysicsTuning, RewardConfig,
+    RewardFormula, RewardTermValues, SimConfig,
 };
 pub use env::{EnvCounters, EnvModel, ImitationEnv, StepInfo};
 pub use error::{Error, Result};

@@ -94,7 +94,8 @@ mod tests {
         // Its rotation in the heading frame is the identity: (1, 0, 0, 0).
         assert!((o[12] - 1.0).abs() < 1e-6 && o[13].abs() < 1e-6);
         // Root rotation stays in the world: w = cos 45°, y = sin 45°.
-        assert!((o[5] - 0.70711).abs() < 1e-4 && (o[7] - 0.70711).abs() < 1e-4);
+        let h = std::f32::consts::FRAC_1_SQRT_2;
+        assert!((o[5] - h).abs() < 1e-4 && (o[7] - h).abs() < 1e-4);
         // Root velocity stays in the world; body 1's velocity becomes heading-frame +x.
         assert_eq!(&o[16..19], &[0.0, 0.0, -1.0]);
         let v1 = Vec3::new(o[22], o[23], o[24]);

@@ -132,6 +132,7 @@ impl VecEnv {
             acc.episodes += c.episodes;
             acc.invalid_episodes += c.invalid_episodes;
             acc.steps += c.steps;
+            acc.physics_nanos += c.physics_nanos;
             acc
         })
     }

@@ -113,6 +113,12 @@ impl SimWorld {
         w.gravity = Vec3::new(0.0, -GRAVITY_M_PER_S2, 0.0);
         w.integration_parameters.dt = dt_secs;
         w.integration_parameters.num_solver_iterations = config.solver_iterations;
+        let tuning = &config.tuning;
+        w.integration_parameters
+            .num_internal_stabilization_iterations = tuning.stabilization_iterations;
+        // length_unit is 1 (metres), so the normalized distance is in metres.
+        w.integration_parameters.normalized_prediction_distance = tuning.prediction_distance_m;
+        w.integration_parameters.contact_clustering = tuning.contact_clustering;
 
         let ground_body = w.insert_body(RigidBodyBuilder::fixed());
         let ground = w.insert_collider(
@@ -294,6 +300,7 @@ impl SimWorld {
         // The root's DoFs (6 free, 0 pinned) are settled by the first forward kinematics;
         // assembly ids are read after it.
         mb.forward_kinematics(&w.bodies, true);
+        mb.set_self_contacts_enabled(tuning.self_collisions);
         mb.damping_mut().fill(0.0);
         for slot in &mut slots {
             if matches!(slot.kind, JointKind::Spherical | JointKind::Revolute)

@@ -1,0 +1,129 @@
+//! Episode ends: a fall is `Fail` (reward 0), the time limit is `TimeLimit`, a finished
+//! non-looping clip is `Success`, an exploding simulation is `Invalid` and counted.
+//! Expected behaviour from ../shared/docs/deepmimic-spec.md §4.1 (HasVelExploded) and §6.2.
+#![allow(clippy::unwrap_used, reason = "test code")]
+
+mod common;
+
+use std::sync::Arc;
+
+use glam::Quat;
+use motion::LoopMode;
+use sim::{Done, EnvModel, EpisodeConfig, ImitationEnv, RewardConfig, SimConfig};
+
+fn env_for(
+    pose: motion::Pose,
+    loop_mode: LoopMode,
+    sim: SimConfig,
+    episode: EpisodeConfig,
+) -> (ImitationEnv, Vec<f32>, Vec<f32>) {
+    let c = common::humanoid();
+    let clip = common::still_clip(pose.clone(), loop_mode);
+    let model = Arc::new(EnvModel::new(&c, clip, sim, episode, &RewardConfig::default()).unwrap());
+    let mut action = vec![0.0; model.act_dim()];
+    model.action_space.encode_pose(&pose, &mut action);
+    let obs = vec![0.0; model.obs_dim()];
+    (ImitationEnv::new(model, 1).unwrap(), obs, action)
+}
+
+fn fixed_start(limit_secs: f64) -> EpisodeConfig {
+    EpisodeConfig {
+        random_start: false,
+        time_limit_secs: limit_secs,
+        ..EpisodeConfig::default()
+    }
+}
+
+#[test]
+fn head_on_the_ground_is_a_fall() {
+    let c = common::humanoid();
+    // Face down: the rest pose turned −90° about z (head towards +x, front towards −y), the
+    // neck bent 0.6 rad forward (about −z) so that the head is the lowest body; the start
+    // drops it from 1 mm. Only the head (neck body) counts as a fall.
+    let mut pose = motion::Pose::rest(&c);
+    pose.root_rot = Quat::from_rotation_z(-std::f32::consts::FRAC_PI_2);
+    let neck = c.joint_index("neck").unwrap();
+    pose.joints[neck] = motion::JointCoord::Rotation(Quat::from_rotation_z(-0.6));
+    let sim = SimConfig {
+        fall_contact_bodies: vec!["neck".into()],
+        ..SimConfig::default()
+    };
+    let (mut env, mut obs, action) = env_for(pose, LoopMode::Wrap, sim, fixed_start(20.0));
+    env.reset(&mut obs);
+    let mut steps = 0;
+    let info = loop {
+        let info = env.step(&action, &mut obs);
+        steps += 1;
+        if info.done != Done::Running || steps > 30 {
+            break info;
+        }
+    };
+    assert_eq!(info.done, Done::Fail, "after {steps} steps");
+    assert!(
+        steps <= 5,
+        "the head should touch within a few steps, took {steps}"
+    );
+    assert_eq!(info.reward.total, 0.0, "a fall earns nothing");
+}
+
+#[test]
+fn standing_still_runs_into_the_time_limit() {
+    let c = common::humanoid();
+    let pose = common::standing_pose(&c, 0.001);
+    // Default fall bodies: everything but the feet.
+    let (mut env, mut obs, action) =
+        env_for(pose, LoopMode::Wrap, SimConfig::default(), fixed_start(1.0));
+    env.reset(&mut obs);
+    for i in 1..=30 {
+        let info = env.step(&action, &mut obs);
+        let expected = if i < 30 {
+            Done::Running
+        } else {
+            Done::TimeLimit
+        };
+        assert_eq!(info.done, expected, "step {i}");
+        assert!(info.reward.total > 0.9, "step {i}: {:?}", info.reward);
+    }
+}
+
+#[test]
+fn a_clamped_clip_played_to_its_end_is_a_success() {
+    let c = common::humanoid();
+    let pose = common::standing_pose(&c, 0.001);
+    let (mut env, mut obs, action) = env_for(
+        pose,
+        LoopMode::Clamp,
+        SimConfig::default(),
+        fixed_start(20.0),
+    );
+    env.reset(&mut obs);
+    // The still clip lasts 1 s: step 30 reaches t = 1 s exactly, step 31 is past it.
+    let mut done_at = None;
+    for i in 1..=40 {
+        if env.step(&action, &mut obs).done != Done::Running {
+            done_at = Some(i);
+            break;
+        }
+    }
+    assert_eq!(done_at, Some(31));
+}
+
+#[test]
+fn an_exploding_simulation_is_invalid_and_counted() {
+    let c = common::humanoid();
+    let pose = common::standing_pose(&c, 0.05);
+    // A speed limit no falling body can keep: the first step "explodes".
+    let sim = SimConfig {
+        max_body_speed: 1e-3,
+        ..SimConfig::default()
+    };
+    let (mut env, mut obs, action) = env_for(pose, LoopMode::Wrap, sim, fixed_start(20.0));
+    env.reset(&mut obs);
+    let info = env.step(&action, &mut obs);
+    assert_eq!(info.done, Done::Invalid);
+    assert_eq!(env.counters().invalid_episodes, 1);
+    assert!(obs.iter().all(|x| *x == 0.0));
+    // The environment carries on after a reset.
+    env.reset(&mut obs);
+    assert!(obs.iter().all(|x| x.is_finite()));
+}
