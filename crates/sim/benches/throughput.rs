@@ -138,7 +138,8 @@ fn bare_physics_us(model: &EnvModel) -> f64 {
 }
 
 /// The speed-ups tried within rapier's public API (`SIM_BENCH_VARIANTS=1`): 1-thread
-/// samples/s at 600 Hz, median of 3 interleaved rounds, with the tracking error of each.
+/// samples/s at 600 Hz (`SIM_BENCH_VARIANT_HZ` to change), median of 3 interleaved rounds,
+/// with the tracking error of each.
 fn variants(character: &motion::Character, clip: &motion::MotionClip) {
     type Tweak = fn(&mut SimConfig);
     // Ratios are against rapier's own defaults (the first entry).
@@ -172,8 +173,12 @@ fn variants(character: &motion::Character, clip: &motion::MotionClip) {
     let models: Vec<_> = list
         .iter()
         .map(|(_, tweak)| {
+            let hz = std::env::var("SIM_BENCH_VARIANT_HZ")
+                .ok()
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(600.0);
             let mut sim = SimConfig {
-                sim_hz: 600.0,
+                sim_hz: hz,
                 ..SimConfig::default()
             };
             tweak(&mut sim);
