@@ -56,3 +56,74 @@ fn joint_names(c: &Character) -> String {
         .collect::<Vec<_>>()
         .join(", ")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::BodyOverride;
+
+    fn humanoid() -> Character {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../data/characters/humanoid3d.toml"
+        );
+        motion::character_toml::load(std::path::Path::new(path)).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    #[test]
+    fn heavy_left_thigh_and_fall_list() {
+        let c = humanoid();
+        let cfg = SimConfig {
+            body_overrides: vec![BodyOverride {
+                body: "left_hip".into(),
+                mass_scale: 10.0,
+                gain_scale: 2.0,
+            }],
+            ..SimConfig::default()
+        };
+        let out = prepare_character(&c, &cfg).unwrap_or_else(|e| panic!("{e}"));
+        // The thigh weighs 4.5 kg (deepmimic-spec.md §1.3): 45 + 9 · 4.5 = 85.5 kg in all.
+        assert!((out.total_mass_kg() - 85.5).abs() < 1e-4);
+        let j = c.joint_index("left_hip").unwrap_or(0);
+        assert_eq!(out.joints[j].kp_nm_per_rad, 1000.0);
+        // Default fall bodies: all but the two ankles.
+        let feet: Vec<_> = out
+            .bodies
+            .iter()
+            .zip(&out.joints)
+            .filter(|(b, _)| !b.fall_contact)
+            .map(|(_, j)| j.name.as_str())
+            .collect();
+        assert_eq!(feet, ["right_ankle", "left_ankle"]);
+    }
+
+    #[test]
+    fn unknown_names_are_errors_naming_the_field() {
+        let c = humanoid();
+        let cfg = SimConfig {
+            body_overrides: vec![BodyOverride {
+                body: "left_thigh".into(),
+                mass_scale: 10.0,
+                gain_scale: 1.0,
+            }],
+            ..SimConfig::default()
+        };
+        let e = prepare_character(&c, &cfg)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(
+            e.contains("sim.body_overrides[0].body") && e.contains("left_thigh"),
+            "{e}"
+        );
+        let cfg = SimConfig {
+            fall_contact_bodies: vec!["head".into()],
+            ..SimConfig::default()
+        };
+        let e = prepare_character(&c, &cfg)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(e.contains("sim.fall_contact_bodies[0]"), "{e}");
+    }
+}

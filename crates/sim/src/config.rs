@@ -228,8 +228,8 @@ impl SimConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct EpisodeConfig {
-    /// Episode time limit (s); reaching it is a truncation, not a failure. Default 20 (the
-    /// test episode length of DeepMimic; training curricula override it per episode).
+    /// Episode time limit (s); reaching it is a truncation, not a failure; `inf` for none.
+    /// Default 20 (DeepMimic's test episode length; training curricula override it).
     pub time_limit_secs: f64,
     /// Reference state initialisation: start at a uniformly random time of the clip. When
     /// false, every episode starts at `start_time_secs`. Default true.
@@ -263,10 +263,10 @@ impl Default for EpisodeConfig {
 impl EpisodeConfig {
     /// Checks every field's range.
     pub fn validate(&self) -> Result<()> {
-        if !(self.time_limit_secs.is_finite() && self.time_limit_secs > 0.0) {
+        if self.time_limit_secs.is_nan() || self.time_limit_secs <= 0.0 {
             return Err(Error::config(
                 "episode.time_limit_secs",
-                "must be a positive number",
+                "must be a positive number of seconds (inf for no limit)",
             ));
         }
         if !self.start_time_secs.is_finite() {
@@ -419,6 +419,27 @@ mod tests {
             .map(|e| e.to_string())
             .unwrap_or_default();
         assert!(e.contains("sim.sim_hz"), "{e}");
+    }
+
+    #[test]
+    fn toml_sections_reject_unknown_keys() {
+        let ok: SimConfig = toml::from_str(
+            "sim_hz = 600\n[[body_overrides]]\nbody = \"left_hip\"\nmass_scale = 10\n",
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(ok.sim_hz, 600.0);
+        assert_eq!(ok.body_overrides[0].gain_scale, 1.0);
+        assert_eq!(ok.control_hz, 30.0);
+        let e = toml::from_str::<SimConfig>("sim_hz = 600\nsim_hertz = 1\n")
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(e.contains("sim_hertz"), "{e}");
+        let e = toml::from_str::<RewardConfig>("formula = \"papers\"\n")
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(e.contains("papers"), "{e}");
     }
 
     #[test]

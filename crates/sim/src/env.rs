@@ -6,6 +6,9 @@
 //!
 //! Every episode starts in a freshly built world (rapier keeps warm-start and contact caches
 //! across a teleport; a fresh world makes resets reproducible, and costs tens of µs).
+//!
+//! Deviation from DeepMimic's timing: the default 240 Hz physics applies PD at every physics
+//! step (DeepMimic: 1200 Hz physics, stable PD at 600 Hz); docs/PERFORMANCE.md measures why.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -134,6 +137,7 @@ pub struct ImitationEnv {
     scratch_kin: Kinematics,
     elapsed_secs: f64,
     time_limit_secs: f64,
+    next_time_limit_secs: f64,
     counters: EnvCounters,
 }
 
@@ -153,6 +157,7 @@ impl ImitationEnv {
             scratch_kin: Kinematics::new(c),
             elapsed_secs: 0.0,
             time_limit_secs: model.episode.time_limit_secs,
+            next_time_limit_secs: model.episode.time_limit_secs,
             counters: EnvCounters::default(),
             model,
         })
@@ -163,10 +168,12 @@ impl ImitationEnv {
         &self.model
     }
 
-    /// Sets the time limit of the next episodes (s), e.g. for a curriculum.
+    /// Sets the time limit (s) of the episodes started from now on, e.g. for a curriculum;
+    /// the running episode keeps its own. `f64::INFINITY` means no limit; values that are
+    /// not positive are ignored.
     pub fn set_time_limit_secs(&mut self, secs: f64) {
-        if secs.is_finite() && secs > 0.0 {
-            self.time_limit_secs = secs;
+        if secs > 0.0 {
+            self.next_time_limit_secs = secs;
         }
     }
 
@@ -181,13 +188,25 @@ impl ImitationEnv {
         self.reset_at(t, obs_out);
     }
 
-    /// Starts an episode at clip time `time_secs` and writes the first observation.
+    /// Starts an episode at clip time `time_secs` (a time that is not finite counts as 0)
+    /// and writes the first observation.
+    ///
+    /// # Panics
+    /// When `obs_out` is not [`EnvModel::obs_dim`] long.
     pub fn reset_at(&mut self, time_secs: f64, obs_out: &mut [f32]) {
+        let time_secs = if time_secs.is_finite() {
+            time_secs
+        } else {
+            0.0
+        };
         let m = Arc::clone(&self.model);
         let c = &m.character;
+        // `EnvModel::new` built this character once, so building it again cannot fail; if
+        // it somehow did, the previous world is reused (and fully reset by `set_state`).
         if let Ok(w) = SimWorld::new(c, &m.sim, RootMode::Free) {
             self.world = w;
         }
+        self.time_limit_secs = self.next_time_limit_secs;
         m.clip.sample_pose_into(time_secs, &mut self.scratch_pose);
         m.clip.sample_vel_into(time_secs, &mut self.scratch_vel);
         let root = self.scratch_pose.root_pos_m;
@@ -214,11 +233,18 @@ impl ImitationEnv {
         self.write_obs(obs_out);
     }
 
-    /// One control step with a physical action (length [`EnvModel::act_dim`]); writes the
-    /// next observation. After a `done` other than [`Done::Running`], call `reset`.
+    /// One control step with a physical action; writes the next observation. After a
+    /// `done` other than [`Done::Running`], call `reset`.
+    ///
+    /// A fall ends the step at the physics step where it happens (as DeepMimic, which checks
+    /// after every update); the episode clock still advances by the whole control step.
+    ///
+    /// # Panics
+    /// When `action` is not [`EnvModel::act_dim`] long or `obs_out` not [`EnvModel::obs_dim`].
     pub fn step(&mut self, action: &[f32], obs_out: &mut [f32]) -> StepInfo {
         let m = Arc::clone(&self.model);
         let c = &m.character;
+        assert_eq!(action.len(), m.act_dim(), "action of the wrong length");
         m.action_space.decode(action, &mut self.targets);
         let mut fall_contact = false;
         for _ in 0..m.substeps {
@@ -226,12 +252,15 @@ impl ImitationEnv {
             let t0 = Instant::now();
             self.world.step();
             self.counters.physics_nanos += t0.elapsed().as_nanos() as u64;
-            fall_contact |= self
+            fall_contact = self
                 .world
                 .ground_contact()
                 .iter()
                 .zip(&c.bodies)
                 .any(|(touch, b)| *touch && b.fall_contact);
+            if fall_contact {
+                break;
+            }
         }
         self.counters.steps += 1;
         let dt = m.control_dt_secs();
@@ -261,11 +290,16 @@ impl ImitationEnv {
         };
         let done = termination::check(&o);
         let mut reward = if valid {
-            // Both characters' heights are measured above the one ground (y = 0). DeepMimic
-            // takes the reference's origin height as its ground, which after a lifted start
-            // leaves a constant height error of the lift in the root and end-effector terms.
-            m.reward
-                .compute(c, &self.state, self.reference.state(), 0.0, 0.0)
+            // The reference stands on its origin's height (DeepMimic's `GetOriginPos()[1]`):
+            // after a lifted start the height targets stay the clip's own, and the re-sync at
+            // the next cycle drops the lift.
+            m.reward.compute(
+                c,
+                &self.state,
+                self.reference.state(),
+                0.0,
+                self.reference.offset_m().y,
+            )
         } else {
             RewardTerms::default()
         };

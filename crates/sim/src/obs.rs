@@ -3,7 +3,7 @@
 //!
 //! | offset | size | content |
 //! |---|---|---|
-//! | 0 | 1 | phase of the reference clip in [0, 1) |
+//! | 0 | 1 | phase of the reference clip: [0, 1) for looping clips, [0, 1] otherwise |
 //! | 1 | 1 | root joint height, world y (m) |
 //! | 2 + 7·b | 3 | body b's centre minus the root joint, heading frame (m) |
 //! | 5 + 7·b | 4 | body b's rotation (w, x, y, z), w ≥ 0: heading frame, except the root body (b = 0): world |
@@ -26,11 +26,17 @@ pub fn obs_dim(num_bodies: usize) -> usize {
     2 + 7 * num_bodies + 6 * num_bodies
 }
 
-/// Writes the observation of `state` at reference `phase` into `out` (length
-/// [`obs_dim`]`(state.len())`).
+/// Writes the observation of `state` at reference `phase` into `out`.
+///
+/// # Panics
+/// When `out` is not [`obs_dim`]`(state.len())` long.
 pub fn write(state: &CharState, phase: f32, out: &mut [f32]) {
     let n = state.len();
-    debug_assert_eq!(out.len(), obs_dim(n));
+    assert_eq!(
+        out.len(),
+        obs_dim(n),
+        "observation buffer of the wrong length"
+    );
     let root_pos = state.root_pos_m();
     let heading_inv = heading_rot(state.root_rot()).conjugate();
     out[PHASE_INDEX] = phase;

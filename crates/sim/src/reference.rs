@@ -61,8 +61,10 @@ impl Reference {
         if cycle != self.cycle {
             self.cycle = cycle;
             if sync && clip.loop_mode() == LoopMode::Wrap {
+                // x and z onto the character; the height back to the clip's own above the
+                // ground (this drops a start lift), as `SyncKinCharNewCycle`.
                 let d = sim_root_m - self.pose.root_pos_m;
-                self.offset_m += Vec3::new(d.x, 0.0, d.z);
+                self.offset_m = Vec3::new(self.offset_m.x + d.x, 0.0, self.offset_m.z + d.z);
                 self.evaluate(character, clip, time_secs);
             }
         }
@@ -82,7 +84,8 @@ impl Reference {
         self.time_secs
     }
 
-    /// The offset applied to the clip's root (m); its y is the reference's ground height.
+    /// The offset applied to the clip's root (m); its y is the reference's ground height
+    /// (the start lift, until the first re-sync).
     pub fn offset_m(&self) -> Vec3 {
         self.offset_m
     }

@@ -103,7 +103,8 @@ impl VecEnv {
     }
 
     /// For environments whose episode ended in the last step: the last observation of that
-    /// episode (`num_envs × obs_dim`; other rows are stale).
+    /// episode (`num_envs × obs_dim`; other rows are stale; all zeros after
+    /// [`Done::Invalid`], whose episode is to be discarded).
     pub fn final_obs(&self) -> &[f32] {
         &self.final_obs
     }
@@ -118,7 +119,8 @@ impl VecEnv {
         &self.envs
     }
 
-    /// Sets every environment's time limit for the episodes they start next (s).
+    /// Sets every environment's time limit (s) for the episodes they start from now on
+    /// (`f64::INFINITY`: none).
     pub fn set_time_limit_secs(&mut self, secs: f64) {
         for e in &mut self.envs {
             e.set_time_limit_secs(secs);

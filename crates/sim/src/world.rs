@@ -339,6 +339,19 @@ impl SimWorld {
         Ok(out)
     }
 
+    /// The character's mass (kg) as rapier sees it: the sum over its rigid bodies.
+    pub fn total_mass_kg(&self) -> f32 {
+        let mut seen: Vec<RigidBodyHandle> = Vec::with_capacity(self.slots.len());
+        let mut m = 0.0;
+        for s in &self.slots {
+            if !seen.contains(&s.body) {
+                seen.push(s.body);
+                m += self.world.bodies.get(s.body).map_or(0.0, |rb| rb.mass());
+            }
+        }
+        m
+    }
+
     /// Physics step length (s).
     pub fn dt_secs(&self) -> f32 {
         self.dt_secs
@@ -354,7 +367,15 @@ impl SimWorld {
 
     /// Sets the character to `pose` moving with `vel`; `kin` must hold
     /// [`Kinematics::compute_with_vel`] of exactly that pose and velocity.
+    ///
+    /// # Panics
+    /// When `pose`, `vel` or `kin` belong to a character with another number of joints.
     pub fn set_state(&mut self, pose: &Pose, vel: &PoseVel, kin: &Kinematics) {
+        let n = self.slots.len();
+        assert!(
+            pose.joints.len() == n && vel.joints.len() == n && kin.world_from_joint.len() == n,
+            "pose, velocity or kinematics of another character"
+        );
         let w = &mut self.world;
         let root = &self.slots[0];
         if let Some(rb) = w.bodies.get_mut(root.body) {

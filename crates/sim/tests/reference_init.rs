@@ -97,8 +97,91 @@ fn reset_copies_the_reference_and_lifts_out_of_the_ground() {
             "phase {}",
             obs[0]
         );
-        // The imitation reward of the initial state against itself is 1 in every term.
-        let terms = model.reward.compute(c, s, r, 0.0, 0.0);
-        assert!((terms.total - 1.0).abs() < 1e-5, "{terms:?}");
+        // The imitation reward of the initial state: pose, velocity and COM terms are
+        // exactly 1 (the same state); the root and end-effector heights are measured above
+        // each character's ground (the reference's is the start lift), so they differ by the
+        // lift, at most a few mm for walk: err ≤ (1 + 4) · lift², total above 0.999.
+        let lift = env.reference().offset_m().y;
+        assert!((0.0..0.01).contains(&lift), "lift {lift} m");
+        let terms = model.reward.compute(c, s, r, 0.0, lift);
+        assert!(
+            terms.pose > 0.99999 && terms.vel > 0.99999 && terms.com > 0.99999,
+            "{terms:?}"
+        );
+        assert!(terms.total > 0.999, "{terms:?}");
+        let same_ground = model.reward.compute(c, s, r, 0.0, 0.0);
+        assert!((same_ground.total - 1.0).abs() < 1e-5, "{same_ground:?}");
     }
+}
+
+#[test]
+fn reference_resyncs_to_the_character_at_each_new_cycle() {
+    let episode = sim::EpisodeConfig {
+        random_start: false,
+        start_time_secs: 1.2,
+        ..sim::EpisodeConfig::default()
+    };
+    let Some(model) = common::walk_model(
+        "reference_resyncs_to_the_character_at_each_new_cycle",
+        SimConfig::default(),
+        episode,
+    ) else {
+        return;
+    };
+    let mut env = sim::ImitationEnv::new(model.clone(), 3).unwrap();
+    let mut obs = vec![0.0; model.obs_dim()];
+    env.reset(&mut obs);
+    // Zero normalised actions (knees at −1.57): the character drifts from the reference.
+    let mut action = vec![0.0; model.act_dim()];
+    model
+        .action_space
+        .denormalize(&vec![0.0; model.act_dim()], &mut action);
+    // Walk lasts 1.2666 s (deepmimic-spec.md §3): from 1.2 s the second step (t = 1.2667 s)
+    // starts a new cycle.
+    let info = env.step(&action, &mut obs);
+    let before = (
+        env.state().root_pos_m(),
+        env.reference().state().root_pos_m(),
+    );
+    assert!(info.done == sim::Done::Running);
+    let d = before.0 - before.1;
+    assert!(d.x.abs() + d.z.abs() > 1e-4, "no drift to re-sync: {d}");
+    env.step(&action, &mut obs);
+    let (s, r) = (
+        env.state().root_pos_m(),
+        env.reference().state().root_pos_m(),
+    );
+    assert!(
+        (s.x - r.x).abs() < 1e-5 && (s.z - r.z).abs() < 1e-5,
+        "sim {s} ref {r}"
+    );
+    // The height is the clip's own (not synced).
+    assert!((s.y - r.y).abs() > 1e-6);
+}
+
+#[test]
+fn body_overrides_reach_the_physics() {
+    let c = common::humanoid();
+    let cfg = SimConfig {
+        body_overrides: vec![sim::BodyOverride {
+            body: "left_hip".into(),
+            mass_scale: 10.0,
+            gain_scale: 1.0,
+        }],
+        ..SimConfig::default()
+    };
+    // 45 kg (deepmimic-spec.md §1.3); the left thigh (4.5 kg) ten times heavier adds 40.5 kg.
+    let plain = SimWorld::new(&c, &SimConfig::default(), RootMode::Free).unwrap();
+    assert!(
+        (plain.total_mass_kg() - 45.0).abs() < 1e-3,
+        "{}",
+        plain.total_mass_kg()
+    );
+    let heavy_char = sim::prepare_character(&c, &cfg).unwrap();
+    let heavy = SimWorld::new(&heavy_char, &cfg, RootMode::Free).unwrap();
+    assert!(
+        (heavy.total_mass_kg() - 85.5).abs() < 1e-3,
+        "{}",
+        heavy.total_mass_kg()
+    );
 }

@@ -127,3 +127,25 @@ fn an_exploding_simulation_is_invalid_and_counted() {
     env.reset(&mut obs);
     assert!(obs.iter().all(|x| x.is_finite()));
 }
+
+#[test]
+fn a_new_time_limit_applies_from_the_next_episode() {
+    let c = common::humanoid();
+    let pose = common::standing_pose(&c, 0.001);
+    let (mut env, mut obs, action) =
+        env_for(pose, LoopMode::Wrap, SimConfig::default(), fixed_start(1.0));
+    env.reset(&mut obs);
+    let mut ends = Vec::new();
+    for i in 1..=60 {
+        if i == 10 {
+            // A curriculum shortens the limit mid-episode: this episode keeps 1 s.
+            env.set_time_limit_secs(0.5);
+        }
+        if env.step(&action, &mut obs).done != Done::Running {
+            ends.push(i);
+            env.reset(&mut obs);
+        }
+    }
+    // 1 s = 30 steps, then 0.5 s = 15 steps per episode.
+    assert_eq!(ends, [30, 45, 60]);
+}
