@@ -9,7 +9,7 @@
 //! sim-rate hz=<H> tracking_err_rad=<E> samples_per_s=<N>
 //! ```
 //!
-//! - `sim-throughput`: 8 walk environments with uniformly random actions (normalised units in
+//! - `sim-throughput`: 16 walk environments with uniformly random actions (normalised units in
 //!   [−1, 1]) stepped by a VecEnv on T rayon threads; a sample is one 30 Hz control step;
 //!   `us_per_physics_step` is the CPU time per physics step (T · wall time / physics steps),
 //!   everything included (PD, state, reward, termination, resets).
@@ -32,7 +32,7 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use sim::{EnvModel, EpisodeConfig, RewardConfig, RootMode, SimConfig, SimWorld, VecEnv};
 
-const NUM_ENVS: usize = 8;
+const NUM_ENVS: usize = 16;
 
 fn load() -> Option<(motion::Character, motion::MotionClip)> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
@@ -56,9 +56,9 @@ fn secs() -> f64 {
         .unwrap_or(3.0)
 }
 
-/// Samples per second of a VecEnv on `threads` threads, the mean episode length (samples)
-/// and the share of CPU time spent inside rapier's step.
-fn env_throughput(model: &Arc<EnvModel>, threads: usize) -> (f64, f64, f64) {
+/// Samples per second of a VecEnv on `threads` threads, the mean episode length (samples),
+/// the share of CPU time spent inside rapier's step and the CPU µs per physics step.
+fn env_throughput(model: &Arc<EnvModel>, threads: usize) -> (f64, f64, f64, f64) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -92,10 +92,12 @@ fn env_throughput(model: &Arc<EnvModel>, threads: usize) -> (f64, f64, f64) {
         let c1 = v.counters();
         let episodes = (c1.episodes - c0.episodes).max(1) as f64;
         let physics_secs = 1e-9 * (c1.physics_nanos - c0.physics_nanos) as f64;
+        let physics_steps = (c1.physics_steps - c0.physics_steps).max(1) as f64;
         (
             samples as f64 / wall,
             samples as f64 / episodes,
             physics_secs / (wall * threads as f64),
+            1e6 * wall * threads as f64 / physics_steps,
         )
     })
 }
@@ -254,12 +256,11 @@ fn main() {
         let mut one_thread = 0.0;
         let mut physics_share = 1.0;
         for threads in [1, 2] {
-            let (sps, ep_len, share) = env_throughput(&model, threads);
+            let (sps, ep_len, share, us) = env_throughput(&model, threads);
             if threads == 1 {
                 one_thread = sps;
                 physics_share = share;
             }
-            let us = 1e6 * threads as f64 / (sps * substeps);
             println!(
                 "sim-throughput hz={hz} threads={threads} samples_per_s={sps:.1} us_per_physics_step={us:.1}"
             );
@@ -285,7 +286,7 @@ fn main() {
             ..SimConfig::default()
         };
         let r = sim::tracking::track_pinned(&character, &clip, &cfg, 2.0).unwrap();
-        let (sps, _, _) = env_throughput(&model_at(hz), 1);
+        let (sps, _, _, _) = env_throughput(&model_at(hz), 1);
         println!(
             "sim-rate hz={hz} tracking_err_rad={:.4} samples_per_s={sps:.1}",
             r.mean_err_rad

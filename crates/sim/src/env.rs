@@ -119,6 +119,8 @@ pub struct EnvCounters {
     pub invalid_episodes: u64,
     /// Control steps taken.
     pub steps: u64,
+    /// Physics steps taken (fewer than `steps × substeps` when falls end steps early).
+    pub physics_steps: u64,
     /// Wall time spent inside the physics step (`world.step()`), in nanoseconds. The rest of
     /// a control step is the environment's own work (PD targets, state, reward, resets).
     pub physics_nanos: u64,
@@ -252,6 +254,7 @@ impl ImitationEnv {
             let t0 = Instant::now();
             self.world.step();
             self.counters.physics_nanos += t0.elapsed().as_nanos() as u64;
+            self.counters.physics_steps += 1;
             fall_contact = self
                 .world
                 .ground_contact()

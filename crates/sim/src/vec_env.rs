@@ -135,6 +135,7 @@ impl VecEnv {
             acc.invalid_episodes += c.invalid_episodes;
             acc.steps += c.steps;
             acc.physics_nanos += c.physics_nanos;
+            acc.physics_steps += c.physics_steps;
             acc
         })
     }

@@ -53,3 +53,49 @@ fn torque_limited_methods_stay_near_their_limits() {
         println!("{method:?}: {r:?}");
     }
 }
+
+#[test]
+fn knee_and_elbow_limits_are_hard() {
+    // Targets 1.5 rad beyond the limits (knee [−3.14, 0], elbow [0, 3.14], humanoid3d.toml
+    // from deepmimic-spec.md §1.4), pressed with the full torque limit (150 and 60 N·m):
+    // the joints stop at the limit, within the slack of rapier's one-iteration solver
+    // (measured 0.019 rad at the knees, up to 0.026 rad at an elbow; bound 2°).
+    use motion::{Kinematics, PoseVel};
+    use sim::{CharState, JointTarget, RootMode, SimWorld};
+    let c = common::humanoid();
+    let cfg = SimConfig::default();
+    let mut world = SimWorld::new(&c, &cfg, RootMode::Pinned).unwrap();
+    let mut pose = motion::Pose::rest(&c);
+    pose.root_pos_m.y = 2.0;
+    let vel = PoseVel::zero(&c);
+    let mut kin = Kinematics::new(&c);
+    kin.compute_with_vel(&c, &pose, &vel);
+    world.set_state(&pose, &vel, &kin);
+    let mut targets = vec![JointTarget::None; c.num_joints()];
+    for (j, joint) in c.joints.iter().enumerate() {
+        targets[j] = match (joint.kind, joint.name.contains("knee")) {
+            (motion::JointKind::Revolute, true) => JointTarget::Angle(1.5),
+            (motion::JointKind::Revolute, false) => JointTarget::Angle(-1.5),
+            (motion::JointKind::Spherical, _) => JointTarget::Rotation(glam::Quat::IDENTITY),
+            _ => JointTarget::None,
+        };
+    }
+    for _ in 0..240 {
+        world.apply_pd(&targets);
+        world.step();
+    }
+    let mut s = CharState::new(&c);
+    world.read_state(&mut s);
+    for (j, joint) in c.joints.iter().enumerate() {
+        if joint.kind == motion::JointKind::Revolute {
+            let a = s.revolute_angle(&c, j);
+            let past = if joint.name.contains("knee") { a } else { -a };
+            println!("{}: {a:.4} rad", joint.name);
+            assert!(
+                past < 0.035,
+                "{} went {past} rad past its limit",
+                joint.name
+            );
+        }
+    }
+}
