@@ -245,6 +245,11 @@ pub struct EpisodeConfig {
     /// For clips that do not loop: time (s) held on the last frame before the episode ends
     /// as a success. Default 0.
     pub hold_end_secs: f64,
+    /// Pose termination: the episode fails when any body centre is farther than this (m)
+    /// from the reference's, checked from the second control step on (MimicKit's
+    /// `pose_termination_dist`). 0 turns it off. Default 0 (DeepMimic has none; the test
+    /// protocol never uses it).
+    pub pose_termination_m: f32,
 }
 
 impl Default for EpisodeConfig {
@@ -256,6 +261,7 @@ impl Default for EpisodeConfig {
             sync_root_each_cycle: true,
             start_clearance_m: 0.001,
             hold_end_secs: 0.0,
+            pose_termination_m: 0.0,
         }
     }
 }

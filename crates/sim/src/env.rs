@@ -282,8 +282,18 @@ impl ImitationEnv {
             self.state.is_finite() && self.state.max_speed_component() <= m.sim.max_body_speed;
         let root = self.state.root_pos_m();
         let half = m.sim.ground_half_extent_m;
+        let pose_limit = m.episode.pose_termination_m;
+        let pose_too_far = pose_limit > 0.0
+            && self.elapsed_secs > 1.5 * dt
+            && self
+                .state
+                .body_pos_m
+                .iter()
+                .zip(&self.reference.state().body_pos_m)
+                .any(|(s, r)| s.distance_squared(*r) > pose_limit * pose_limit);
         let o = StepObservation {
             fall_contact,
+            pose_too_far,
             out_of_bounds: root.x.abs() > half || root.z.abs() > half,
             valid,
             elapsed_secs: self.elapsed_secs,

@@ -7,7 +7,8 @@ pub enum Done {
     #[default]
     Running,
     /// A failure: a fall (a fall-contact body touched the ground, or the root left the
-    /// ground's bounds). Terminal: the value after it is 0.
+    /// ground's bounds), or the pose strayed too far from the reference (when pose
+    /// termination is on). Terminal: the value after it is 0.
     Fail,
     /// The time limit was reached: a truncation, bootstrapped from the critic.
     TimeLimit,
@@ -47,6 +48,8 @@ impl Done {
 pub struct StepObservation {
     /// A fall-contact body touched the ground during the step.
     pub fall_contact: bool,
+    /// A body strayed beyond the pose-termination distance from the reference.
+    pub pose_too_far: bool,
     /// The root left the ground's x/z bounds.
     pub out_of_bounds: bool,
     /// Every state number is finite and no body is faster than the limit.
@@ -67,7 +70,7 @@ pub const TIME_EPS_SECS: f64 = 1e-9;
 pub fn check(o: &StepObservation) -> Done {
     if !o.valid {
         Done::Invalid
-    } else if o.fall_contact || o.out_of_bounds {
+    } else if o.fall_contact || o.out_of_bounds || o.pose_too_far {
         Done::Fail
     } else if o.clip_finished {
         Done::Success
@@ -85,6 +88,7 @@ mod tests {
     fn base() -> StepObservation {
         StepObservation {
             fall_contact: false,
+            pose_too_far: false,
             out_of_bounds: false,
             valid: true,
             elapsed_secs: 1.0,

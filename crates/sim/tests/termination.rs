@@ -149,3 +149,59 @@ fn a_new_time_limit_applies_from_the_next_episode() {
     // 1 s = 30 steps, then 0.5 s = 15 steps per episode.
     assert_eq!(ends, [30, 45, 60]);
 }
+
+#[test]
+fn pose_termination_fails_a_drifting_character_from_the_second_step() {
+    let c = common::humanoid();
+    // A reference that rises 1 m in 1 s while the character, holding its pose, jumps off at
+    // 1 m/s and falls back: the bodies drift apart by about 0.5 m after 0.5 s.
+    let standing = common::standing_pose(&c, 0.001);
+    let mut up = standing.clone();
+    up.root_pos_m.y += 1.0;
+    let clip = motion::MotionClip::new(
+        "rising",
+        LoopMode::Clamp,
+        vec![standing.clone(), up],
+        vec![1.0, 1.0],
+        6.0,
+    )
+    .unwrap();
+    let run = |pose_termination_m: f32| -> Vec<Done> {
+        let episode = EpisodeConfig {
+            pose_termination_m,
+            ..fixed_start(20.0)
+        };
+        let model = Arc::new(
+            EnvModel::new(
+                &c,
+                clip.clone(),
+                SimConfig::default(),
+                episode,
+                &RewardConfig::default(),
+            )
+            .unwrap(),
+        );
+        let mut env = ImitationEnv::new(model.clone(), 1).unwrap();
+        let mut obs = vec![0.0; model.obs_dim()];
+        let mut action = vec![0.0; model.act_dim()];
+        model.action_space.encode_pose(&standing, &mut action);
+        env.reset(&mut obs);
+        let mut dones = Vec::new();
+        for _ in 0..25 {
+            let d = env.step(&action, &mut obs).done;
+            dones.push(d);
+            if d != Done::Running {
+                break;
+            }
+        }
+        dones
+    };
+    // Off: the character lands and stands; nothing ends in 25 steps.
+    assert!(run(0.0).iter().all(|d| *d == Done::Running));
+    // 0.3 m: a failure once the gap exceeds it, well before the end.
+    let d = run(0.3);
+    assert_eq!(d.last(), Some(&Done::Fail), "{d:?}");
+    assert!((5..=20).contains(&d.len()), "failed at step {}", d.len());
+    // A limit nothing can meet still spares the first step.
+    assert_eq!(run(1e-6), [Done::Running, Done::Fail]);
+}
