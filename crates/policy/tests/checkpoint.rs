@@ -21,7 +21,7 @@ fn sample() -> Checkpoint {
         obs_mean: vec![0.5, 0.1, -0.2, 0.0, 1.0],
         obs_std: vec![0.5, 1.0, 2.0, 0.02, 1.0],
         action_offset: vec![0.0, -1.57, 0.2],
-        action_scale: vec![4.8, 6.28, 1.0],
+        action_scale: vec![4.8, 6.5, 1.0],
         log_std: vec![0.05f32.ln(); 3],
         value_offset: 10.0,
         value_scale: 10.0,

@@ -1,0 +1,321 @@
+//! The `[ppo]` section: a preset plus optional overrides of any of its values.
+//!
+//! `paper` is DeepMimic v2018's agent (deepmimic-spec.md §7). `fast`, the default, is our
+//! own choice for this 2-core machine (docs/RESULTS.md gives the runs behind each value; the
+//! starting point is ../shared/docs/learning-notes.md §6).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// A named set of PPO settings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preset {
+    /// DeepMimic v2018's settings end to end.
+    Paper,
+    /// Our tuned settings (default).
+    Fast,
+}
+
+/// The optimiser.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OptimizerKind {
+    /// SGD with momentum (DeepMimic).
+    SgdMomentum,
+    /// Adam (β 0.9 / 0.999, ε 1e-5).
+    Adam,
+}
+
+/// `[ppo]` as written in run.toml: a preset and optional overrides.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PpoConfig {
+    /// Preset the unset values come from. Default `fast`.
+    pub preset: Preset,
+    /// Where the networks live: `cpu` (default) or `cuda`.
+    pub device: String,
+    /// Actor hidden layer sizes.
+    pub actor_hidden: Option<Vec<usize>>,
+    /// Critic hidden layer sizes.
+    pub critic_hidden: Option<Vec<usize>>,
+    /// Optimiser for both networks.
+    pub optimizer: Option<OptimizerKind>,
+    /// Actor learning rate (initial, when adaptive).
+    pub actor_lr: Option<f64>,
+    /// Critic learning rate.
+    pub critic_lr: Option<f64>,
+    /// Momentum for `sgd_momentum`.
+    pub momentum: Option<f64>,
+    /// Actor L2 weight decay on kernels (× ½‖W‖²).
+    pub actor_weight_decay: Option<f64>,
+    /// Adaptive actor learning rate: the KL target per iteration; 0 = constant rate.
+    pub kl_target: Option<f64>,
+    /// Gradient clipping by global norm per network; 0 = none.
+    pub grad_clip_norm: Option<f64>,
+    /// Discount γ.
+    pub gamma: Option<f64>,
+    /// GAE / TD(λ) λ.
+    pub lambda: Option<f64>,
+    /// PPO ratio clip.
+    pub clip: Option<f64>,
+    /// Standardised advantages are clipped to ± this.
+    pub adv_clip: Option<f64>,
+    /// Control steps per environment per iteration.
+    pub steps_per_env: Option<usize>,
+    /// Passes (epochs) over each iteration's samples.
+    pub passes: Option<usize>,
+    /// Minibatch size (samples).
+    pub minibatch: Option<usize>,
+    /// Policy std in normalised action units (initial, when learned).
+    pub action_std: Option<f64>,
+    /// Learn the log std instead of keeping it fixed.
+    pub learn_std: Option<bool>,
+    /// Exploration rate at the start: the probability that a training step samples the
+    /// Gaussian instead of taking its mean (DeepMimic's `Rate`).
+    pub exploration_start: Option<f64>,
+    /// Exploration rate at the end of the anneal.
+    pub exploration_end: Option<f64>,
+    /// Samples over which the exploration rate anneals linearly.
+    pub exploration_anneal_samples: Option<u64>,
+    /// Weight of the action-bound loss.
+    pub action_bound_weight: Option<f64>,
+    /// Samples after which the observation normaliser freezes.
+    pub normalizer_samples: Option<u64>,
+    /// Initial scale of the actor's output layer weights.
+    pub actor_init_output_scale: Option<f64>,
+}
+
+impl Default for PpoConfig {
+    fn default() -> Self {
+        Self {
+            preset: Preset::Fast,
+            device: "cpu".into(),
+            actor_hidden: None,
+            critic_hidden: None,
+            optimizer: None,
+            actor_lr: None,
+            critic_lr: None,
+            momentum: None,
+            actor_weight_decay: None,
+            kl_target: None,
+            grad_clip_norm: None,
+            gamma: None,
+            lambda: None,
+            clip: None,
+            adv_clip: None,
+            steps_per_env: None,
+            passes: None,
+            minibatch: None,
+            action_std: None,
+            learn_std: None,
+            exploration_start: None,
+            exploration_end: None,
+            exploration_anneal_samples: None,
+            action_bound_weight: None,
+            normalizer_samples: None,
+            actor_init_output_scale: None,
+        }
+    }
+}
+
+/// Every PPO value, resolved from a preset and overrides.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Resolved {
+    /// See [`PpoConfig::preset`].
+    pub preset: Preset,
+    /// See [`PpoConfig::device`].
+    pub device: String,
+    /// See [`PpoConfig::actor_hidden`].
+    pub actor_hidden: Vec<usize>,
+    /// See [`PpoConfig::critic_hidden`].
+    pub critic_hidden: Vec<usize>,
+    /// See [`PpoConfig::optimizer`].
+    pub optimizer: OptimizerKind,
+    /// See [`PpoConfig::actor_lr`].
+    pub actor_lr: f64,
+    /// See [`PpoConfig::critic_lr`].
+    pub critic_lr: f64,
+    /// See [`PpoConfig::momentum`].
+    pub momentum: f64,
+    /// See [`PpoConfig::actor_weight_decay`].
+    pub actor_weight_decay: f64,
+    /// See [`PpoConfig::kl_target`].
+    pub kl_target: f64,
+    /// See [`PpoConfig::grad_clip_norm`].
+    pub grad_clip_norm: f64,
+    /// See [`PpoConfig::gamma`].
+    pub gamma: f64,
+    /// See [`PpoConfig::lambda`].
+    pub lambda: f64,
+    /// See [`PpoConfig::clip`].
+    pub clip: f64,
+    /// See [`PpoConfig::adv_clip`].
+    pub adv_clip: f64,
+    /// See [`PpoConfig::steps_per_env`].
+    pub steps_per_env: usize,
+    /// See [`PpoConfig::passes`].
+    pub passes: usize,
+    /// See [`PpoConfig::minibatch`].
+    pub minibatch: usize,
+    /// See [`PpoConfig::action_std`].
+    pub action_std: f64,
+    /// See [`PpoConfig::learn_std`].
+    pub learn_std: bool,
+    /// See [`PpoConfig::exploration_start`].
+    pub exploration_start: f64,
+    /// See [`PpoConfig::exploration_end`].
+    pub exploration_end: f64,
+    /// See [`PpoConfig::exploration_anneal_samples`].
+    pub exploration_anneal_samples: u64,
+    /// See [`PpoConfig::action_bound_weight`].
+    pub action_bound_weight: f64,
+    /// See [`PpoConfig::normalizer_samples`].
+    pub normalizer_samples: u64,
+    /// See [`PpoConfig::actor_init_output_scale`].
+    pub actor_init_output_scale: f64,
+}
+
+impl Resolved {
+    /// The preset's own values.
+    pub fn preset(preset: Preset) -> Self {
+        match preset {
+            // deepmimic-spec.md §7.1–7.4 (v2018).
+            Preset::Paper => Self {
+                preset,
+                device: "cpu".into(),
+                actor_hidden: vec![1024, 512],
+                critic_hidden: vec![1024, 512],
+                optimizer: OptimizerKind::SgdMomentum,
+                actor_lr: 2.5e-6,
+                critic_lr: 0.01,
+                momentum: 0.9,
+                actor_weight_decay: 5e-4,
+                kl_target: 0.0,
+                grad_clip_norm: 0.0,
+                gamma: 0.95,
+                lambda: 0.95,
+                clip: 0.2,
+                adv_clip: 4.0,
+                // 4096 samples per iteration: the trainer's num_envs × steps_per_env.
+                steps_per_env: 256,
+                passes: 1,
+                minibatch: 256,
+                action_std: 0.05,
+                learn_std: false,
+                exploration_start: 1.0,
+                exploration_end: 0.2,
+                exploration_anneal_samples: 64_000_000,
+                action_bound_weight: 1.0,
+                normalizer_samples: 1_000_000,
+                actor_init_output_scale: 0.01,
+            },
+            // learning-notes.md §6, adjusted by the A/B runs of docs/RESULTS.md.
+            Preset::Fast => Self {
+                preset,
+                device: "cpu".into(),
+                actor_hidden: vec![512, 256],
+                critic_hidden: vec![512, 256],
+                optimizer: OptimizerKind::Adam,
+                actor_lr: 1e-4,
+                critic_lr: 5e-4,
+                momentum: 0.9,
+                actor_weight_decay: 0.0,
+                kl_target: 0.01,
+                grad_clip_norm: 1.0,
+                gamma: 0.95,
+                lambda: 0.95,
+                clip: 0.2,
+                adv_clip: 4.0,
+                steps_per_env: 128,
+                passes: 3,
+                minibatch: 1024,
+                action_std: 0.05,
+                learn_std: false,
+                exploration_start: 1.0,
+                exploration_end: 1.0,
+                exploration_anneal_samples: 1,
+                action_bound_weight: 10.0,
+                normalizer_samples: 1_000_000,
+                actor_init_output_scale: 0.01,
+            },
+        }
+    }
+}
+
+impl PpoConfig {
+    /// The preset with the overrides applied, range-checked.
+    pub fn resolve(&self) -> Result<Resolved> {
+        let mut r = Resolved::preset(self.preset);
+        r.device = self.device.clone();
+        macro_rules! take {
+            ($($f:ident),*) => { $( if let Some(v) = self.$f.clone() { r.$f = v; } )* };
+        }
+        take!(
+            actor_hidden, critic_hidden, optimizer, actor_lr, critic_lr, momentum,
+            actor_weight_decay, kl_target, grad_clip_norm, gamma, lambda, clip, adv_clip,
+            steps_per_env, passes, minibatch, action_std, learn_std, exploration_start,
+            exploration_end, exploration_anneal_samples, action_bound_weight,
+            normalizer_samples, actor_init_output_scale
+        );
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::config(format!("ppo.{name}"), "must be a positive number"))
+            }
+        };
+        positive("actor_lr", r.actor_lr)?;
+        positive("critic_lr", r.critic_lr)?;
+        positive("clip", r.clip)?;
+        positive("adv_clip", r.adv_clip)?;
+        positive("action_std", r.action_std)?;
+        for (name, v) in [("gamma", r.gamma), ("lambda", r.lambda)] {
+            if !(v > 0.0 && v < 1.0) {
+                return Err(Error::config(format!("ppo.{name}"), "must be in (0, 1)"));
+            }
+        }
+        for (name, v) in [
+            ("exploration_start", r.exploration_start),
+            ("exploration_end", r.exploration_end),
+        ] {
+            if !(v > 0.0 && v <= 1.0) {
+                return Err(Error::config(format!("ppo.{name}"), "must be in (0, 1]"));
+            }
+        }
+        for (name, v) in [
+            ("momentum", r.momentum),
+            ("actor_weight_decay", r.actor_weight_decay),
+            ("kl_target", r.kl_target),
+            ("grad_clip_norm", r.grad_clip_norm),
+            ("action_bound_weight", r.action_bound_weight),
+            ("actor_init_output_scale", r.actor_init_output_scale),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::config(format!("ppo.{name}"), "must be a number >= 0"));
+            }
+        }
+        for (name, v) in [
+            ("steps_per_env", r.steps_per_env),
+            ("passes", r.passes),
+            ("minibatch", r.minibatch),
+        ] {
+            if v == 0 {
+                return Err(Error::config(format!("ppo.{name}"), "must be at least 1"));
+            }
+        }
+        for (name, h) in [("actor_hidden", &r.actor_hidden), ("critic_hidden", &r.critic_hidden)] {
+            if h.is_empty() || h.contains(&0) {
+                return Err(Error::config(
+                    format!("ppo.{name}"),
+                    "must list at least one layer size, none of them 0",
+                ));
+            }
+        }
+        if r.device != "cpu" && r.device != "cuda" {
+            return Err(Error::config("ppo.device", "must be \"cpu\" or \"cuda\""));
+        }
+        Ok(r)
+    }
+}

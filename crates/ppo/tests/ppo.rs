@@ -1,0 +1,242 @@
+//! PPO checks: hand-worked losses, the tch forward against the plain-Rust forward, exact
+//! resume, and learning a toy task to a known return in seconds.
+#![allow(clippy::unwrap_used, reason = "test code")]
+
+use std::collections::BTreeMap;
+
+use ppo::agent::{bound_penalty, clipped_surrogate};
+use ppo::rollout::gaussian_log_prob;
+use ppo::{Agent, Env, PpoConfig, Preset, Resolved, Rollout, Spaces, StepEnd};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use tch::Tensor;
+
+#[test]
+fn hand_worked_losses() {
+    // ρ = (0.5, 1.0, 1.5), A = (1, −1, 2), ε = 0.2:
+    // min(0.5, 0.8) = 0.5; min(−1, −1) = −1; min(3, 2.4) = 2.4.
+    let s = clipped_surrogate(&Tensor::from_slice(&[0.5f32, 1.0, 1.5]), &Tensor::from_slice(&[1.0f32, -1.0, 2.0]), 0.2);
+    assert_eq!(Vec::<f32>::try_from(s).unwrap(), [0.5, -1.0, 2.4]);
+    // Negative advantage with a low ratio is clipped from below: ρ = 0.5, A = −1 →
+    // min(−0.5, −0.8) = −0.8.
+    let s = clipped_surrogate(&Tensor::from_slice(&[0.5f32]), &Tensor::from_slice(&[-1.0f32]), 0.2);
+    assert!((Vec::<f32>::try_from(s).unwrap()[0] + 0.8).abs() < 1e-6);
+    // Bounds [−1, 1]: μ = (2, 0.5) → ½·(1² + 0) = 0.5; μ = (−3, −1) → ½·4 = 2.
+    let mean = Tensor::from_slice(&[2.0f32, 0.5, -3.0, -1.0]).view([2, 2]);
+    let b = bound_penalty(&mean, &Tensor::from_slice(&[-1.0f32, -1.0]), &Tensor::from_slice(&[1.0f32, 1.0]));
+    assert_eq!(Vec::<f32>::try_from(b).unwrap(), [0.5, 2.0]);
+    // log N(1; 0, 0.5²) = −½·2² − ln 0.5 − ½ ln 2π = −2 + 0.693147 − 0.918939 = −2.225791.
+    assert!((gaussian_log_prob(&[1.0], &[0.0], &[0.5]) + 2.225791).abs() < 1e-5);
+}
+
+/// A toy task with a known optimum: each episode draws a target in [−1, 1]; the observation
+/// is (target, step/10); the reward is exp(−4 (a − target)²) per step for 10 steps. The best
+/// return is 10 (reward 1 per step); a policy that ignores the target gets about 0.6 per step.
+struct Toy {
+    n: usize,
+    obs: Vec<f32>,
+    final_obs: Vec<f32>,
+    t: Vec<usize>,
+    rng: Pcg64Mcg,
+}
+
+impl Toy {
+    fn new(n: usize, seed: u64) -> Self {
+        let mut s = Self { n, obs: vec![0.0; 2 * n], final_obs: vec![0.0; 2 * n], t: vec![0; n], rng: Pcg64Mcg::seed_from_u64(seed) };
+        for i in 0..n {
+            s.reset(i);
+        }
+        s
+    }
+    fn reset(&mut self, i: usize) {
+        self.obs[2 * i] = self.rng.random_range(-1.0..1.0);
+        self.obs[2 * i + 1] = 0.0;
+        self.t[i] = 0;
+    }
+}
+
+impl Env for Toy {
+    fn num_envs(&self) -> usize {
+        self.n
+    }
+    fn obs_dim(&self) -> usize {
+        2
+    }
+    fn act_dim(&self) -> usize {
+        1
+    }
+    fn obs(&self) -> &[f32] {
+        &self.obs
+    }
+    fn step(&mut self, actions: &[f32], rewards: &mut [f32], ends: &mut [StepEnd]) {
+        for i in 0..self.n {
+            let e = actions[i] - self.obs[2 * i];
+            rewards[i] = (-4.0 * e * e).exp();
+            self.t[i] += 1;
+            self.obs[2 * i + 1] = self.t[i] as f32 / 10.0;
+            ends[i] = if self.t[i] >= 10 { StepEnd::Truncated } else { StepEnd::Continue };
+            if ends[i] != StepEnd::Continue {
+                self.final_obs[2 * i..2 * i + 2].copy_from_slice(&self.obs[2 * i..2 * i + 2]);
+                self.reset(i);
+            }
+        }
+    }
+    fn final_obs(&self) -> &[f32] {
+        &self.final_obs
+    }
+}
+
+fn toy_spaces() -> Spaces {
+    Spaces {
+        obs_dim: 2,
+        act_dim: 1,
+        fixed_obs: vec![],
+        action_offset: vec![0.0],
+        action_scale: vec![1.0],
+        bound_low: vec![-2.0],
+        bound_high: vec![2.0],
+    }
+}
+
+fn toy_cfg() -> Resolved {
+    let cfg = PpoConfig {
+        preset: Preset::Fast,
+        actor_hidden: Some(vec![32, 32]),
+        critic_hidden: Some(vec![32, 32]),
+        actor_lr: Some(1e-3),
+        critic_lr: Some(3e-3),
+        kl_target: Some(0.0),
+        steps_per_env: Some(16),
+        minibatch: Some(128),
+        action_std: Some(0.2),
+        normalizer_samples: Some(10_000),
+        ..PpoConfig::default()
+    };
+    cfg.resolve().unwrap()
+}
+
+/// Mean reward per step of the deterministic policy over fresh episodes.
+fn test_reward(agent: &Agent) -> f64 {
+    let mut env = Toy::new(64, 999);
+    let (mut mean, mut val) = (vec![0.0; 64], vec![0.0; 64]);
+    let (mut r, mut e) = (vec![0.0; 64], vec![StepEnd::Continue; 64]);
+    let mut total = 0.0;
+    for _ in 0..10 {
+        let obs = env.obs().to_vec();
+        agent.act(&obs, 64, &mut mean, &mut val);
+        env.step(&mean, &mut r, &mut e);
+        total += r.iter().map(|x| f64::from(*x)).sum::<f64>();
+    }
+    total / 640.0
+}
+
+#[test]
+fn learns_the_toy_task_to_its_known_return() {
+    tch::manual_seed(0);
+    let cfg = toy_cfg();
+    let mut agent = Agent::new(cfg.clone(), toy_spaces()).unwrap();
+    let mut env = Toy::new(32, 1);
+    let mut rollout = Rollout::new(cfg.steps_per_env, 32, 2, 1);
+    let mut rng = Pcg64Mcg::seed_from_u64(2);
+    let before = test_reward(&agent);
+    for _ in 0..60 {
+        rollout.collect(&agent, &mut env, 1.0, &mut rng);
+        let batch = rollout.to_batch(cfg.gamma, cfg.lambda);
+        agent.norm.update(&batch.obs, batch.len());
+        let mut shuffle_rng = Pcg64Mcg::seed_from_u64(3);
+        agent.update(&batch, |n| shuffled(n, &mut shuffle_rng));
+        agent.refresh_norm();
+    }
+    let after = test_reward(&agent);
+    println!("toy: mean reward per step {before:.3} → {after:.3} (optimum 1)");
+    // Ignoring the target: E[exp(−4 t²)], t ~ U[−1, 1] = 0.598 (the initial policy's level);
+    // reward 0.95 per step needs |a − t| < 0.11 on average.
+    assert!(before < 0.7, "{before}");
+    assert!(after > 0.95, "PPO reached only {after} of the optimum 1 per step");
+}
+
+fn shuffled(n: usize, rng: &mut Pcg64Mcg) -> Vec<usize> {
+    let mut v: Vec<usize> = (0..n).collect();
+    for i in (1..n).rev() {
+        let j = rng.random_range(0..=i);
+        v.swap(i, j);
+    }
+    v
+}
+
+#[test]
+fn tch_and_plain_rust_forward_agree() {
+    tch::manual_seed(4);
+    let cfg = PpoConfig { preset: Preset::Paper, ..PpoConfig::default() }.resolve().unwrap();
+    let spaces = Spaces {
+        obs_dim: 197,
+        act_dim: 36,
+        fixed_obs: vec![(0, 0.5, 0.5)],
+        action_offset: (0..36).map(|i| i as f32 * 0.01).collect(),
+        action_scale: vec![2.0; 36],
+        bound_low: vec![-1.0; 36],
+        bound_high: vec![1.0; 36],
+    };
+    let mut agent = Agent::new(cfg, spaces).unwrap();
+    let mut rng = Pcg64Mcg::seed_from_u64(5);
+    let obs: Vec<f32> = (0..197 * 4).map(|_| rng.random_range(-2.0..2.0)).collect();
+    agent.norm.update(&obs, 4);
+    agent.refresh_norm();
+    let (mut mean, mut val) = (vec![0.0; 36 * 4], vec![0.0; 4]);
+    agent.act(&obs, 4, &mut mean, &mut val);
+    let ck = agent.to_checkpoint(1, 2, "h", BTreeMap::new());
+    let mut p = policy::Policy::new(ck);
+    let mut worst = 0.0f32;
+    for r in 0..4 {
+        let o = &obs[r * 197..(r + 1) * 197];
+        let mut act = vec![0.0; 36];
+        p.act(o, &mut act);
+        for k in 0..36 {
+            // Physical action = offset + scale · normalised mean.
+            let want = (k as f32 * 0.01) + 2.0 * mean[r * 36 + k];
+            worst = worst.max((act[k] - want).abs());
+        }
+        worst = worst.max((p.value(o) - val[r]).abs() / 20.0);
+    }
+    println!("largest difference {worst:.2e}");
+    assert!(worst < 1e-5, "tch and plain-Rust forward differ by {worst}");
+}
+
+#[test]
+fn saved_state_resumes_exactly() {
+    tch::manual_seed(6);
+    let cfg = toy_cfg();
+    let mut a = Agent::new(cfg.clone(), toy_spaces()).unwrap();
+    let mut env = Toy::new(16, 7);
+    let mut rollout = Rollout::new(cfg.steps_per_env, 16, 2, 1);
+    let mut rng = Pcg64Mcg::seed_from_u64(8);
+    let step = |agent: &mut Agent, env: &mut Toy, rollout: &mut Rollout, rng: &mut Pcg64Mcg| {
+        rollout.collect(agent, env, 1.0, rng);
+        let batch = rollout.to_batch(0.95, 0.95);
+        agent.norm.update(&batch.obs, batch.len());
+        let mut srng = Pcg64Mcg::seed_from_u64(9);
+        let s = agent.update(&batch, |n| shuffled(n, &mut srng));
+        agent.refresh_norm();
+        s
+    };
+    step(&mut a, &mut env, &mut rollout, &mut rng);
+    let dir = std::env::temp_dir().join(format!("ppo-state-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("state.pt");
+    a.save_state(&path).unwrap();
+    tch::manual_seed(123); // a different init, overwritten by the load
+    let mut b = Agent::new(cfg, toy_spaces()).unwrap();
+    b.load_state(&path).unwrap();
+    // Continue both from identical environments and generators: identical updates.
+    let (mut env_a, mut env_b) = (Toy::new(16, 10), Toy::new(16, 10));
+    let (mut ra, mut rb) = (Pcg64Mcg::seed_from_u64(11), Pcg64Mcg::seed_from_u64(11));
+    let sa = step(&mut a, &mut env_a, &mut rollout, &mut ra);
+    let sb = step(&mut b, &mut env_b, &mut rollout, &mut rb);
+    assert_eq!(sa, sb);
+    let obs = [0.3f32, 0.1];
+    let (mut ma, mut va, mut mb, mut vb) = ([0.0], [0.0], [0.0], [0.0]);
+    a.act(&obs, 1, &mut ma, &mut va);
+    b.act(&obs, 1, &mut mb, &mut vb);
+    assert_eq!((ma, va), (mb, vb));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
