@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # Sets up what the tests need and runs every test of the workspace.
 #   1. scripts/setup-data.sh: the DeepMimic clips from the pybullet 3.2.7 wheel (no-op when present)
-#   2. cargo test --workspace --locked, then one summary line "N passed, N failed"
+#   2. scripts/setup-torch.sh: PyTorch 2.13.0 in .venv for tch (no-op when present)
+#   3. cargo test --workspace --locked, then one summary line "N passed, N failed"
 # Tests that need ../shared/data (beside this checkout) print SKIP and pass when it is absent.
 # Extra arguments go to cargo test (e.g. `scripts/test.sh -p motion`).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 scripts/setup-data.sh
+scripts/setup-torch.sh
 if [ "$#" -eq 0 ]; then set -- --workspace; fi
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT

@@ -84,7 +84,11 @@ impl Checkpoint {
                     vec![l.outputs, l.inputs],
                     f32_bytes(&l.weight),
                 ));
-                owned.push((format!("{prefix}.l{i}.bias"), vec![l.outputs], f32_bytes(&l.bias)));
+                owned.push((
+                    format!("{prefix}.l{i}.bias"),
+                    vec![l.outputs],
+                    f32_bytes(&l.bias),
+                ));
             }
         }
         for (name, v) in [
@@ -103,13 +107,12 @@ impl Checkpoint {
         ));
         let mut views = Vec::with_capacity(owned.len());
         for (name, shape, data) in &owned {
-            let view = TensorView::new(Dtype::F32, shape.clone(), data).map_err(|e| {
-                Error::Invalid {
+            let view =
+                TensorView::new(Dtype::F32, shape.clone(), data).map_err(|e| Error::Invalid {
                     path: "<memory>".into(),
                     field: name.clone(),
                     message: e.to_string(),
-                }
-            })?;
+                })?;
             views.push((name.clone(), view));
         }
         let mut meta: HashMap<String, String> = self.meta.clone().into_iter().collect();
@@ -173,7 +176,10 @@ impl Checkpoint {
                 .tensor(name)
                 .map_err(|_| invalid(name, "missing".into()))?;
             if t.dtype() != Dtype::F32 {
-                return Err(invalid(name, format!("expected F32, found {:?}", t.dtype())));
+                return Err(invalid(
+                    name,
+                    format!("expected F32, found {:?}", t.dtype()),
+                ));
             }
             let v = t
                 .data()
@@ -185,18 +191,27 @@ impl Checkpoint {
         let vector = |name: &str, len: Option<usize>| -> Result<Vec<f32>> {
             let (shape, v) = tensor(name)?;
             if shape.len() != 1 || len.is_some_and(|n| n != shape[0]) {
-                return Err(invalid(name, format!("expected shape [{len:?}], found {shape:?}")));
+                return Err(invalid(
+                    name,
+                    format!("expected shape [{len:?}], found {shape:?}"),
+                ));
             }
             Ok(v)
         };
         let net = |prefix: &str| -> Result<Mlp> {
             let mut layers = Vec::new();
-            while st.tensor(&format!("{prefix}.l{}.weight", layers.len())).is_ok() {
+            while st
+                .tensor(&format!("{prefix}.l{}.weight", layers.len()))
+                .is_ok()
+            {
                 let i = layers.len();
                 let wname = format!("{prefix}.l{i}.weight");
                 let (shape, weight) = tensor(&wname)?;
                 if shape.len() != 2 {
-                    return Err(invalid(&wname, format!("expected [out, in], found {shape:?}")));
+                    return Err(invalid(
+                        &wname,
+                        format!("expected [out, in], found {shape:?}"),
+                    ));
                 }
                 let bias = vector(&format!("{prefix}.l{i}.bias"), Some(shape[0]))?;
                 layers.push(Linear {
@@ -220,8 +235,12 @@ impl Checkpoint {
         let critic = net("critic")?;
         let obs_dim = actor.layers[0].inputs;
         let act_dim = actor.layers.last().map_or(0, |l| l.outputs);
-        if critic.layers[0].inputs != obs_dim || critic.layers.last().map(|l| l.outputs) != Some(1) {
-            return Err(invalid("critic", format!("expected {obs_dim} inputs and 1 output")));
+        if critic.layers[0].inputs != obs_dim || critic.layers.last().map(|l| l.outputs) != Some(1)
+        {
+            return Err(invalid(
+                "critic",
+                format!("expected {obs_dim} inputs and 1 output"),
+            ));
         }
         let num = |key: &str| -> Result<u64> {
             meta.get(key)
@@ -230,12 +249,22 @@ impl Checkpoint {
         };
         for (key, want) in [("obs_dim", obs_dim), ("act_dim", act_dim)] {
             if num(key)? != want as u64 {
-                return Err(invalid(key, format!("says {}, the networks have {want}", num(key)?)));
+                return Err(invalid(
+                    key,
+                    format!("says {}, the networks have {want}", num(key)?),
+                ));
             }
         }
         let vs = vector("value.offset_scale", Some(2))?;
         let mut rest = meta.clone();
-        for k in ["format", "obs_dim", "act_dim", "iteration", "samples", "config_hash"] {
+        for k in [
+            "format",
+            "obs_dim",
+            "act_dim",
+            "iteration",
+            "samples",
+            "config_hash",
+        ] {
             rest.remove(k);
         }
         Ok(Self {
@@ -263,8 +292,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         path: path.to_path_buf(),
         source,
     };
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
     std::fs::write(&tmp, bytes).map_err(io)?;
     std::fs::rename(&tmp, path).map_err(io)

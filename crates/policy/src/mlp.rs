@@ -50,9 +50,23 @@ impl Mlp {
     ///
     /// # Panics
     /// When the buffers do not have the sizes above.
-    pub fn forward(&self, input: &[f32], batch: usize, output: &mut [f32], scratch: &mut [Vec<f32>; 2]) {
-        assert_eq!(input.len(), batch * self.inputs(), "input of the wrong size");
-        assert_eq!(output.len(), batch * self.outputs(), "output of the wrong size");
+    pub fn forward(
+        &self,
+        input: &[f32],
+        batch: usize,
+        output: &mut [f32],
+        scratch: &mut [Vec<f32>; 2],
+    ) {
+        assert_eq!(
+            input.len(),
+            batch * self.inputs(),
+            "input of the wrong size"
+        );
+        assert_eq!(
+            output.len(),
+            batch * self.outputs(),
+            "output of the wrong size"
+        );
         let n = self.layers.len();
         for (li, layer) in self.layers.iter().enumerate() {
             let last = li + 1 == n;
@@ -60,7 +74,11 @@ impl Mlp {
                 0 => (input, &mut scratch[0]),
                 _ => {
                     let [a, b] = scratch;
-                    if li % 2 == 1 { (a.as_slice(), b) } else { (b.as_slice(), a) }
+                    if li % 2 == 1 {
+                        (a.as_slice(), b)
+                    } else {
+                        (b.as_slice(), a)
+                    }
                 }
             };
             let out: &mut [f32] = if last {
@@ -96,8 +114,18 @@ mod tests {
         // For x = (1, −1): h = (2, 1); out = 6 + 1 + 0.5 = 7.5.
         let mlp = Mlp {
             layers: vec![
-                Linear { inputs: 2, outputs: 2, weight: vec![1.0, -1.0, 2.0, 0.0], bias: vec![0.0, -1.0] },
-                Linear { inputs: 2, outputs: 1, weight: vec![3.0, 1.0], bias: vec![0.5] },
+                Linear {
+                    inputs: 2,
+                    outputs: 2,
+                    weight: vec![1.0, -1.0, 2.0, 0.0],
+                    bias: vec![0.0, -1.0],
+                },
+                Linear {
+                    inputs: 2,
+                    outputs: 1,
+                    weight: vec![3.0, 1.0],
+                    bias: vec![0.5],
+                },
             ],
         };
         let mut out = [0.0; 2];

@@ -9,15 +9,23 @@ fn layer(inputs: usize, outputs: usize, seed: f32) -> Linear {
     Linear {
         inputs,
         outputs,
-        weight: (0..inputs * outputs).map(|i| ((i as f32 + seed) * 0.37).sin() * 0.1).collect(),
-        bias: (0..outputs).map(|i| (i as f32 * 0.11 + seed).cos() * 0.01).collect(),
+        weight: (0..inputs * outputs)
+            .map(|i| ((i as f32 + seed) * 0.37).sin() * 0.1)
+            .collect(),
+        bias: (0..outputs)
+            .map(|i| (i as f32 * 0.11 + seed).cos() * 0.01)
+            .collect(),
     }
 }
 
 fn sample() -> Checkpoint {
     Checkpoint {
-        actor: Mlp { layers: vec![layer(5, 8, 1.0), layer(8, 3, 2.0)] },
-        critic: Mlp { layers: vec![layer(5, 8, 3.0), layer(8, 1, 4.0)] },
+        actor: Mlp {
+            layers: vec![layer(5, 8, 1.0), layer(8, 3, 2.0)],
+        },
+        critic: Mlp {
+            layers: vec![layer(5, 8, 3.0), layer(8, 1, 4.0)],
+        },
         obs_mean: vec![0.5, 0.1, -0.2, 0.0, 1.0],
         obs_std: vec![0.5, 1.0, 2.0, 0.02, 1.0],
         action_offset: vec![0.0, -1.57, 0.2],
@@ -48,9 +56,15 @@ fn save_load_round_trip() {
     let obs = [0.7, 0.3, -1.0, 0.01, 2.0];
     let mut a = [0.0; 3];
     p.act(&obs, &mut a);
-    let norm: Vec<f32> = obs.iter().zip(&ck.obs_mean).zip(&ck.obs_std).map(|((o, m), s)| (o - m) / s).collect();
+    let norm: Vec<f32> = obs
+        .iter()
+        .zip(&ck.obs_mean)
+        .zip(&ck.obs_std)
+        .map(|((o, m), s)| (o - m) / s)
+        .collect();
     let mut mean = [0.0; 3];
-    ck.actor.forward(&norm, 1, &mut mean, &mut [Vec::new(), Vec::new()]);
+    ck.actor
+        .forward(&norm, 1, &mut mean, &mut [Vec::new(), Vec::new()]);
     for i in 0..3 {
         assert_eq!(a[i], ck.action_offset[i] + ck.action_scale[i] * mean[i]);
     }
@@ -64,14 +78,21 @@ fn bad_files_name_the_problem() {
     let path = dir.join("junk.safetensors");
     std::fs::write(&path, b"not a checkpoint").unwrap();
     let e = Checkpoint::load(&path).unwrap_err().to_string();
-    assert!(e.contains("junk.safetensors") && e.contains("not a safetensors checkpoint"), "{e}");
+    assert!(
+        e.contains("junk.safetensors") && e.contains("not a safetensors checkpoint"),
+        "{e}"
+    );
     // A wrong-sized observation normaliser.
     let mut ck = sample();
     ck.obs_std.pop();
     let bytes = ck.to_bytes().unwrap();
-    let e = Checkpoint::from_bytes(&bytes, std::path::Path::new("x.safetensors")).unwrap_err().to_string();
+    let e = Checkpoint::from_bytes(&bytes, std::path::Path::new("x.safetensors"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("obs_norm.std"), "{e}");
-    let e = Checkpoint::load(&dir.join("missing.safetensors")).unwrap_err().to_string();
+    let e = Checkpoint::load(&dir.join("missing.safetensors"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("missing.safetensors"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

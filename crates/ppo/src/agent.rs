@@ -73,7 +73,11 @@ impl Batch {
             return 0.0;
         }
         let r: Vec<f64> = self.returns.iter().map(|x| f64::from(*x)).collect();
-        let d: Vec<f64> = r.iter().zip(&self.values).map(|(r, v)| r - f64::from(*v)).collect();
+        let d: Vec<f64> = r
+            .iter()
+            .zip(&self.values)
+            .map(|(r, v)| r - f64::from(*v))
+            .collect();
         let var = |x: &[f64]| {
             let m = x.iter().sum::<f64>() / x.len() as f64;
             x.iter().map(|y| (y - m).powi(2)).sum::<f64>() / x.len() as f64
@@ -123,7 +127,12 @@ impl Net {
                     bias: true,
                 },
             };
-            layers.push(nn::linear(&path / format!("l{i}"), sizes[i] as i64, sizes[i + 1] as i64, cfg));
+            layers.push(nn::linear(
+                &path / format!("l{i}"),
+                sizes[i] as i64,
+                sizes[i + 1] as i64,
+                cfg,
+            ));
         }
         Self { layers }
     }
@@ -205,9 +214,11 @@ pub fn clipped_surrogate(ratio: &Tensor, adv: &Tensor, clip: f64) -> Tensor {
 
 /// The action-bound penalty per sample (DeepMimic): `½ Σ_d (min(μ − lo, 0)² + max(μ − hi, 0)²)`.
 pub fn bound_penalty(mean: &Tensor, lo: &Tensor, hi: &Tensor) -> Tensor {
-    ((mean - lo).clamp_max(0.0).square() + (mean - hi).clamp_min(0.0).square())
-        .sum_dim_intlist([1i64].as_slice(), false, Kind::Float)
-        * 0.5
+    ((mean - lo).clamp_max(0.0).square() + (mean - hi).clamp_min(0.0).square()).sum_dim_intlist(
+        [1i64].as_slice(),
+        false,
+        Kind::Float,
+    ) * 0.5
 }
 
 /// The device named in the configuration, checked.
@@ -225,7 +236,10 @@ pub fn device(name: &str) -> Result<Device> {
                 ))
             }
         }
-        other => Err(Error::config("ppo.device", format!("unknown device {other:?}"))),
+        other => Err(Error::config(
+            "ppo.device",
+            format!("unknown device {other:?}"),
+        )),
     }
 }
 
@@ -244,17 +258,35 @@ impl Agent {
         let actor = Net::new(&root / "actor", &a_sizes, Some(cfg.actor_init_output_scale));
         let critic = Net::new(&root / "critic", &c_sizes, None);
         let log_std = if cfg.learn_std {
-            root.var("log_std", &[spaces.act_dim as i64], nn::Init::Const(cfg.action_std.ln()))
+            root.var(
+                "log_std",
+                &[spaces.act_dim as i64],
+                nn::Init::Const(cfg.action_std.ln()),
+            )
         } else {
-            Tensor::full([spaces.act_dim as i64], cfg.action_std.ln(), (Kind::Float, device))
+            Tensor::full(
+                [spaces.act_dim as i64],
+                cfg.action_std.ln(),
+                (Kind::Float, device),
+            )
         };
         let mut actor_params = actor.params();
         if cfg.learn_std {
             actor_params.push((log_std.shallow_clone(), false));
         }
-        let actor_opt = Optim::new(cfg.optimizer, actor_params, cfg.momentum, cfg.actor_weight_decay);
+        let actor_opt = Optim::new(
+            cfg.optimizer,
+            actor_params,
+            cfg.momentum,
+            cfg.actor_weight_decay,
+        );
         let critic_opt = Optim::new(cfg.optimizer, critic.params(), cfg.momentum, 0.0);
-        let norm = RunningNorm::new(spaces.obs_dim, &spaces.fixed_obs, cfg.normalizer_samples, 0.02);
+        let norm = RunningNorm::new(
+            spaces.obs_dim,
+            &spaces.fixed_obs,
+            cfg.normalizer_samples,
+            0.02,
+        );
         let value_scale = 0.5 / (1.0 - cfg.gamma);
         let mut a = Self {
             actor_lr: cfg.actor_lr,
@@ -301,9 +333,14 @@ impl Agent {
         tch::no_grad(|| {
             let x = self.input(obs, rows);
             let mean = self.actor.forward(&x).to_device(Device::Cpu).flatten(0, -1);
-            let v = self.critic.forward(&x).to_device(Device::Cpu).flatten(0, -1);
+            let v = self
+                .critic
+                .forward(&x)
+                .to_device(Device::Cpu)
+                .flatten(0, -1);
             let v = v * self.value_scale + self.value_offset;
-            mean.to_kind(Kind::Float).copy_data(mean_out, mean_out.len());
+            mean.to_kind(Kind::Float)
+                .copy_data(mean_out, mean_out.len());
             v.to_kind(Kind::Float).copy_data(value_out, value_out.len());
         });
     }
@@ -312,7 +349,11 @@ impl Agent {
     pub fn values(&self, obs: &[f32], rows: usize, out: &mut [f32]) {
         tch::no_grad(|| {
             let x = self.input(obs, rows);
-            let v = self.critic.forward(&x).to_device(Device::Cpu).flatten(0, -1);
+            let v = self
+                .critic
+                .forward(&x)
+                .to_device(Device::Cpu)
+                .flatten(0, -1);
             let v = v * self.value_scale + self.value_offset;
             v.to_kind(Kind::Float).copy_data(out, out.len());
         });
@@ -329,9 +370,16 @@ impl Agent {
 
     /// One PPO update over `batch`; `shuffle(n)` returns a permutation of 0..n (the caller's
     /// seeded generator, so the update is reproducible).
-    pub fn update(&mut self, batch: &Batch, mut shuffle: impl FnMut(usize) -> Vec<usize>) -> UpdateStats {
+    pub fn update(
+        &mut self,
+        batch: &Batch,
+        mut shuffle: impl FnMut(usize) -> Vec<usize>,
+    ) -> UpdateStats {
         let n = batch.len();
-        let mut stats = UpdateStats { actor_lr: self.actor_lr, ..UpdateStats::default() };
+        let mut stats = UpdateStats {
+            actor_lr: self.actor_lr,
+            ..UpdateStats::default()
+        };
         if n == 0 {
             return stats;
         }
@@ -341,9 +389,19 @@ impl Agent {
         let act_all = Tensor::from_slice(&batch.actions).view([n as i64, a]);
         let logp_all = Tensor::from_slice(&batch.logp);
         // Advantages standardised over the policy samples, then clipped.
-        let explored: Vec<f32> = batch.explored.iter().map(|e| f32::from(u8::from(*e))).collect();
+        let explored: Vec<f32> = batch
+            .explored
+            .iter()
+            .map(|e| f32::from(u8::from(*e)))
+            .collect();
         let m = explored.iter().sum::<f32>().max(1.0);
-        let mean_adv = batch.adv.iter().zip(&explored).map(|(x, e)| x * e).sum::<f32>() / m;
+        let mean_adv = batch
+            .adv
+            .iter()
+            .zip(&explored)
+            .map(|(x, e)| x * e)
+            .sum::<f32>()
+            / m;
         let var = batch
             .adv
             .iter()
@@ -411,7 +469,9 @@ impl Agent {
         let (kl, clipfrac) = tch::no_grad(|| {
             let x = (obs_all.to_device(self.device) - &self.obs_mean) / &self.obs_std;
             let mean = self.actor.forward(&x);
-            let logp = self.log_prob(&mean, &act_all.to_device(self.device)).to_device(Device::Cpu);
+            let logp = self
+                .log_prob(&mean, &act_all.to_device(self.device))
+                .to_device(Device::Cpu);
             let diff = &logp_all - &logp;
             let w = &exp_all;
             let wsum = w.sum(Kind::Float).clamp_min(1.0);
@@ -439,7 +499,13 @@ impl Agent {
     }
 
     /// The policy checkpoint of the current weights and normaliser.
-    pub fn to_checkpoint(&self, iteration: u64, samples: u64, config_hash: &str, meta: BTreeMap<String, String>) -> policy::Checkpoint {
+    pub fn to_checkpoint(
+        &self,
+        iteration: u64,
+        samples: u64,
+        config_hash: &str,
+        meta: BTreeMap<String, String>,
+    ) -> policy::Checkpoint {
         let (m, s) = self.norm.mean_std();
         policy::Checkpoint {
             actor: self.actor.export(),
@@ -482,7 +548,13 @@ impl Agent {
         named.push(("norm.sum_sq".into(), Tensor::from_slice(sum_sq)));
         named.push(("actor_lr".into(), Tensor::from_slice(&[self.actor_lr])));
         let tmp = path.with_extension("pt.tmp");
-        Tensor::save_multi(&named.iter().map(|(n, t)| (n.as_str(), t)).collect::<Vec<_>>(), &tmp)?;
+        Tensor::save_multi(
+            &named
+                .iter()
+                .map(|(n, t)| (n.as_str(), t))
+                .collect::<Vec<_>>(),
+            &tmp,
+        )?;
         std::fs::rename(&tmp, path).map_err(|e| Error::State {
             path: path.display().to_string(),
             message: e.to_string(),
@@ -491,24 +563,39 @@ impl Agent {
 
     /// Restores a state written by [`Agent::save_state`] for an agent of the same shape.
     pub fn load_state(&mut self, path: &Path) -> Result<()> {
-        let bad = |message: String| Error::State { path: path.display().to_string(), message };
+        let bad = |message: String| Error::State {
+            path: path.display().to_string(),
+            message,
+        };
         let named: BTreeMap<String, Tensor> = Tensor::load_multi(path)?.into_iter().collect();
         let get = |k: &str| named.get(k).ok_or_else(|| bad(format!("missing {k}")));
         tch::no_grad(|| -> Result<()> {
             for (name, mut t) in self.vs.variables() {
                 let src = get(&format!("var.{name}"))?;
                 if src.size() != t.size() {
-                    return Err(bad(format!("{name}: shape {:?}, this agent has {:?}", src.size(), t.size())));
+                    return Err(bad(format!(
+                        "{name}: shape {:?}, this agent has {:?}",
+                        src.size(),
+                        t.size()
+                    )));
                 }
                 t.copy_(&src.to_device(self.device));
             }
             Ok(())
         })?;
-        for (tag, opt) in [("actor", &mut self.actor_opt), ("critic", &mut self.critic_opt)] {
+        for (tag, opt) in [
+            ("actor", &mut self.actor_opt),
+            ("critic", &mut self.critic_opt),
+        ] {
             let (nm, nv) = (opt.moments().0.len(), opt.moments().1.len());
-            let m: Vec<Tensor> = (0..nm).map(|i| get(&format!("opt.{tag}.m{i}")).map(|t| t.to_device(self.device))).collect::<Result<_>>()?;
-            let v: Vec<Tensor> = (0..nv).map(|i| get(&format!("opt.{tag}.v{i}")).map(|t| t.to_device(self.device))).collect::<Result<_>>()?;
-            let steps = i64::try_from(get(&format!("opt.{tag}.steps"))?).map_err(|e| bad(e.to_string()))?;
+            let m: Vec<Tensor> = (0..nm)
+                .map(|i| get(&format!("opt.{tag}.m{i}")).map(|t| t.to_device(self.device)))
+                .collect::<Result<_>>()?;
+            let v: Vec<Tensor> = (0..nv)
+                .map(|i| get(&format!("opt.{tag}.v{i}")).map(|t| t.to_device(self.device)))
+                .collect::<Result<_>>()?;
+            let steps =
+                i64::try_from(get(&format!("opt.{tag}.steps"))?).map_err(|e| bad(e.to_string()))?;
             if !opt.set_moments(&m, &v, steps) {
                 return Err(bad(format!("optimiser {tag}: shapes differ")));
             }

@@ -253,17 +253,39 @@ impl PpoConfig {
             ($($f:ident),*) => { $( if let Some(v) = self.$f.clone() { r.$f = v; } )* };
         }
         take!(
-            actor_hidden, critic_hidden, optimizer, actor_lr, critic_lr, momentum,
-            actor_weight_decay, kl_target, grad_clip_norm, gamma, lambda, clip, adv_clip,
-            steps_per_env, passes, minibatch, action_std, learn_std, exploration_start,
-            exploration_end, exploration_anneal_samples, action_bound_weight,
-            normalizer_samples, actor_init_output_scale
+            actor_hidden,
+            critic_hidden,
+            optimizer,
+            actor_lr,
+            critic_lr,
+            momentum,
+            actor_weight_decay,
+            kl_target,
+            grad_clip_norm,
+            gamma,
+            lambda,
+            clip,
+            adv_clip,
+            steps_per_env,
+            passes,
+            minibatch,
+            action_std,
+            learn_std,
+            exploration_start,
+            exploration_end,
+            exploration_anneal_samples,
+            action_bound_weight,
+            normalizer_samples,
+            actor_init_output_scale
         );
         let positive = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(Error::config(format!("ppo.{name}"), "must be a positive number"))
+                Err(Error::config(
+                    format!("ppo.{name}"),
+                    "must be a positive number",
+                ))
             }
         };
         positive("actor_lr", r.actor_lr)?;
@@ -293,7 +315,10 @@ impl PpoConfig {
             ("actor_init_output_scale", r.actor_init_output_scale),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::config(format!("ppo.{name}"), "must be a number >= 0"));
+                return Err(Error::config(
+                    format!("ppo.{name}"),
+                    "must be a number >= 0",
+                ));
             }
         }
         for (name, v) in [
@@ -305,7 +330,10 @@ impl PpoConfig {
                 return Err(Error::config(format!("ppo.{name}"), "must be at least 1"));
             }
         }
-        for (name, h) in [("actor_hidden", &r.actor_hidden), ("critic_hidden", &r.critic_hidden)] {
+        for (name, h) in [
+            ("actor_hidden", &r.actor_hidden),
+            ("critic_hidden", &r.critic_hidden),
+        ] {
             if h.is_empty() || h.contains(&0) {
                 return Err(Error::config(
                     format!("ppo.{name}"),

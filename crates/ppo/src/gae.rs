@@ -22,7 +22,10 @@ pub enum StepEnd {
 /// `δ_t = r_t + γ·V_next − V(s_t)`, `A_t = δ_t + γλ·A_{t+1}` while the episode continues;
 /// `V_next` is V(s_{t+1}), 0 after a terminal step, the final observation's value after a
 /// truncation. Returns are `A + V`.
-#[allow(clippy::too_many_arguments, reason = "slices of one rollout, named at the call site")]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "slices of one rollout, named at the call site"
+)]
 pub fn compute(
     rewards: &[f32],
     values: &[f32],
@@ -68,7 +71,17 @@ mod tests {
         let mut adv = [0.0; 3];
         let mut ret = [0.0; 3];
         let ends = [StepEnd::Continue; 3];
-        compute(&[1.0; 3], &[2.0; 3], &ends, &[0.0; 3], &[4.0], 0.5, 0.5, &mut adv, &mut ret);
+        compute(
+            &[1.0; 3],
+            &[2.0; 3],
+            &ends,
+            &[0.0; 3],
+            &[4.0],
+            0.5,
+            0.5,
+            &mut adv,
+            &mut ret,
+        );
         assert_eq!(adv, [0.0625, 0.25, 1.0]);
         assert_eq!(ret, [2.0625, 2.25, 3.0]);
     }
@@ -83,7 +96,17 @@ mod tests {
             let mut ret = [0.0; 3];
             let ends = [StepEnd::Continue, end, StepEnd::Continue];
             let finals = [0.0, 6.0, 0.0];
-            compute(&[1.0; 3], &[2.0; 3], &ends, &finals, &[4.0], 0.5, 0.5, &mut adv, &mut ret);
+            compute(
+                &[1.0; 3],
+                &[2.0; 3],
+                &ends,
+                &finals,
+                &[4.0],
+                0.5,
+                0.5,
+                &mut adv,
+                &mut ret,
+            );
             assert_eq!(adv[1], a1, "{end:?}");
             assert_eq!(adv[0], 0.25 * a1, "{end:?}");
             // Step 2 starts a new episode and bootstraps from the last value: A_2 = 1.
@@ -96,8 +119,23 @@ mod tests {
         // Two envs interleaved step-major; env 1 falls at t = 0.
         let mut adv = [0.0; 4];
         let mut ret = [0.0; 4];
-        let ends = [StepEnd::Continue, StepEnd::Terminal, StepEnd::Continue, StepEnd::Continue];
-        compute(&[1.0; 4], &[0.0; 4], &ends, &[0.0; 4], &[0.0, 0.0], 0.5, 1.0, &mut adv, &mut ret);
+        let ends = [
+            StepEnd::Continue,
+            StepEnd::Terminal,
+            StepEnd::Continue,
+            StepEnd::Continue,
+        ];
+        compute(
+            &[1.0; 4],
+            &[0.0; 4],
+            &ends,
+            &[0.0; 4],
+            &[0.0, 0.0],
+            0.5,
+            1.0,
+            &mut adv,
+            &mut ret,
+        );
         // env 0: A_1 = 1, A_0 = 1 + 0.5·1 = 1.5. env 1: A_0 = 1 (terminal), A_1 = 1.
         assert_eq!(adv, [1.5, 1.0, 1.0, 1.0]);
     }

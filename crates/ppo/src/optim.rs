@@ -25,11 +25,25 @@ const EPS: f64 = 1e-5;
 
 impl Optim {
     /// An optimiser of `kind` over `params` (with their weight-decay flags).
-    pub fn new(kind: OptimizerKind, params: Vec<(Tensor, bool)>, momentum: f64, weight_decay: f64) -> Self {
+    pub fn new(
+        kind: OptimizerKind,
+        params: Vec<(Tensor, bool)>,
+        momentum: f64,
+        weight_decay: f64,
+    ) -> Self {
         let m = params.iter().map(|(p, _)| p.zeros_like()).collect();
         let v = params.iter().map(|(p, _)| p.zeros_like()).collect();
         let (params, decay) = params.into_iter().unzip();
-        Self { kind, params, decay, m, v, steps: 0, momentum, weight_decay }
+        Self {
+            kind,
+            params,
+            decay,
+            m,
+            v,
+            steps: 0,
+            momentum,
+            weight_decay,
+        }
     }
 
     /// Clears the parameters' gradients.
@@ -110,7 +124,12 @@ impl Optim {
         if m.len() != self.m.len() || v.len() != self.v.len() {
             return false;
         }
-        for (dst, src) in self.m.iter_mut().chain(self.v.iter_mut()).zip(m.iter().chain(v)) {
+        for (dst, src) in self
+            .m
+            .iter_mut()
+            .chain(self.v.iter_mut())
+            .zip(m.iter().chain(v))
+        {
             if dst.size() != src.size() {
                 return false;
             }

@@ -112,6 +112,11 @@ impl Rollout {
         }
     }
 
+    /// The observations of the last [`Rollout::collect`], `len × obs_dim`.
+    pub fn observations(&self) -> &[f32] {
+        &self.obs
+    }
+
     /// Samples per rollout.
     pub fn len(&self) -> usize {
         self.steps * self.envs
@@ -124,7 +129,13 @@ impl Rollout {
 
     /// Runs the policy in `env` for `steps` control steps. With probability
     /// `exploration_rate` a step samples the Gaussian, otherwise it takes the mean.
-    pub fn collect(&mut self, agent: &Agent, env: &mut impl Env, exploration_rate: f64, rng: &mut impl Rng) {
+    pub fn collect(
+        &mut self,
+        agent: &Agent,
+        env: &mut impl Env,
+        exploration_rate: f64,
+        rng: &mut impl Rng,
+    ) {
         let (n, d, a) = (self.envs, self.obs_dim, self.act_dim);
         let std = agent.std();
         self.episodes.clear();
@@ -137,14 +148,23 @@ impl Rollout {
             let base = t * n;
             self.obs[base * d..(base + n) * d].copy_from_slice(env.obs());
             let t0 = std::time::Instant::now();
-            agent.act(&self.obs[base * d..(base + n) * d], n, &mut self.mean, &mut self.value_now);
+            agent.act(
+                &self.obs[base * d..(base + n) * d],
+                n,
+                &mut self.mean,
+                &mut self.value_now,
+            );
             self.inference_secs += t0.elapsed().as_secs_f64();
             for i in 0..n {
                 let explore = rng.random_range(0.0..1.0) < exploration_rate;
                 let m = &self.mean[i * a..(i + 1) * a];
                 let out = &mut self.act_now[i * a..(i + 1) * a];
                 for k in 0..a {
-                    out[k] = if explore { m[k] + std[k] * standard_normal(rng) } else { m[k] };
+                    out[k] = if explore {
+                        m[k] + std[k] * standard_normal(rng)
+                    } else {
+                        m[k]
+                    };
                 }
                 self.logp[base + i] = gaussian_log_prob(out, m, &std);
                 self.explored[base + i] = explore;
@@ -164,7 +184,11 @@ impl Rollout {
                 self.ep_ret[i] += f64::from(self.rew_now[i]);
                 self.ep_len[i] += 1;
                 if self.end_now[i] != StepEnd::Continue {
-                    self.episodes.push(Episode { ret: self.ep_ret[i], len: self.ep_len[i], end: self.end_now[i] });
+                    self.episodes.push(Episode {
+                        ret: self.ep_ret[i],
+                        len: self.ep_len[i],
+                        end: self.end_now[i],
+                    });
                     self.ep_ret[i] = 0.0;
                     self.ep_len[i] = 0;
                 }
@@ -226,7 +250,8 @@ impl Rollout {
         let mut b = Batch::default();
         for k in (0..len).filter(|&k| keep[k]) {
             b.obs.extend_from_slice(&self.obs[k * d..(k + 1) * d]);
-            b.actions.extend_from_slice(&self.actions[k * a..(k + 1) * a]);
+            b.actions
+                .extend_from_slice(&self.actions[k * a..(k + 1) * a]);
             b.logp.push(self.logp[k]);
             b.adv.push(adv[k]);
             b.returns.push(ret[k]);

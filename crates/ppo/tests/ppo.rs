@@ -15,15 +15,27 @@ use tch::Tensor;
 fn hand_worked_losses() {
     // ρ = (0.5, 1.0, 1.5), A = (1, −1, 2), ε = 0.2:
     // min(0.5, 0.8) = 0.5; min(−1, −1) = −1; min(3, 2.4) = 2.4.
-    let s = clipped_surrogate(&Tensor::from_slice(&[0.5f32, 1.0, 1.5]), &Tensor::from_slice(&[1.0f32, -1.0, 2.0]), 0.2);
+    let s = clipped_surrogate(
+        &Tensor::from_slice(&[0.5f32, 1.0, 1.5]),
+        &Tensor::from_slice(&[1.0f32, -1.0, 2.0]),
+        0.2,
+    );
     assert_eq!(Vec::<f32>::try_from(s).unwrap(), [0.5, -1.0, 2.4]);
     // Negative advantage with a low ratio is clipped from below: ρ = 0.5, A = −1 →
     // min(−0.5, −0.8) = −0.8.
-    let s = clipped_surrogate(&Tensor::from_slice(&[0.5f32]), &Tensor::from_slice(&[-1.0f32]), 0.2);
+    let s = clipped_surrogate(
+        &Tensor::from_slice(&[0.5f32]),
+        &Tensor::from_slice(&[-1.0f32]),
+        0.2,
+    );
     assert!((Vec::<f32>::try_from(s).unwrap()[0] + 0.8).abs() < 1e-6);
     // Bounds [−1, 1]: μ = (2, 0.5) → ½·(1² + 0) = 0.5; μ = (−3, −1) → ½·4 = 2.
     let mean = Tensor::from_slice(&[2.0f32, 0.5, -3.0, -1.0]).view([2, 2]);
-    let b = bound_penalty(&mean, &Tensor::from_slice(&[-1.0f32, -1.0]), &Tensor::from_slice(&[1.0f32, 1.0]));
+    let b = bound_penalty(
+        &mean,
+        &Tensor::from_slice(&[-1.0f32, -1.0]),
+        &Tensor::from_slice(&[1.0f32, 1.0]),
+    );
     assert_eq!(Vec::<f32>::try_from(b).unwrap(), [0.5, 2.0]);
     // log N(1; 0, 0.5²) = −½·2² − ln 0.5 − ½ ln 2π = −2 + 0.693147 − 0.918939 = −2.225791.
     assert!((gaussian_log_prob(&[1.0], &[0.0], &[0.5]) + 2.225791).abs() < 1e-5);
@@ -42,7 +54,13 @@ struct Toy {
 
 impl Toy {
     fn new(n: usize, seed: u64) -> Self {
-        let mut s = Self { n, obs: vec![0.0; 2 * n], final_obs: vec![0.0; 2 * n], t: vec![0; n], rng: Pcg64Mcg::seed_from_u64(seed) };
+        let mut s = Self {
+            n,
+            obs: vec![0.0; 2 * n],
+            final_obs: vec![0.0; 2 * n],
+            t: vec![0; n],
+            rng: Pcg64Mcg::seed_from_u64(seed),
+        };
         for i in 0..n {
             s.reset(i);
         }
@@ -74,7 +92,11 @@ impl Env for Toy {
             rewards[i] = (-4.0 * e * e).exp();
             self.t[i] += 1;
             self.obs[2 * i + 1] = self.t[i] as f32 / 10.0;
-            ends[i] = if self.t[i] >= 10 { StepEnd::Truncated } else { StepEnd::Continue };
+            ends[i] = if self.t[i] >= 10 {
+                StepEnd::Truncated
+            } else {
+                StepEnd::Continue
+            };
             if ends[i] != StepEnd::Continue {
                 self.final_obs[2 * i..2 * i + 2].copy_from_slice(&self.obs[2 * i..2 * i + 2]);
                 self.reset(i);
@@ -152,7 +174,10 @@ fn learns_the_toy_task_to_its_known_return() {
     // Ignoring the target: E[exp(−4 t²)], t ~ U[−1, 1] = 0.598 (the initial policy's level);
     // reward 0.95 per step needs |a − t| < 0.11 on average.
     assert!(before < 0.7, "{before}");
-    assert!(after > 0.95, "PPO reached only {after} of the optimum 1 per step");
+    assert!(
+        after > 0.95,
+        "PPO reached only {after} of the optimum 1 per step"
+    );
 }
 
 fn shuffled(n: usize, rng: &mut Pcg64Mcg) -> Vec<usize> {
@@ -167,7 +192,12 @@ fn shuffled(n: usize, rng: &mut Pcg64Mcg) -> Vec<usize> {
 #[test]
 fn tch_and_plain_rust_forward_agree() {
     tch::manual_seed(4);
-    let cfg = PpoConfig { preset: Preset::Paper, ..PpoConfig::default() }.resolve().unwrap();
+    let cfg = PpoConfig {
+        preset: Preset::Paper,
+        ..PpoConfig::default()
+    }
+    .resolve()
+    .unwrap();
     let spaces = Spaces {
         obs_dim: 197,
         act_dim: 36,

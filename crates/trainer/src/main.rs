@@ -1,18 +1,40 @@
-//! `trainer`: the deepmimic-rs command line. It imports BVH takes onto a character and inspects
-//! motion clips; training arrives with the ppo crate.
+//! `trainer`: the deepmimic-rs command line. It trains a character to imitate a clip
+//! (`trainer run.toml`), evaluates checkpoints, imports BVH takes and inspects clips.
 
+mod adapter;
+mod config;
+mod eval_cmd;
+mod evaluate;
 mod import_bvh;
 mod inspect_motion;
 mod paths;
+mod train;
+
+use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
 /// deepmimic-rs: physically simulated characters that learn to imitate motion capture.
 #[derive(Parser)]
-#[command(name = "trainer", version, about, long_about = None, arg_required_else_help = true)]
+#[command(
+    name = "trainer",
+    version,
+    about,
+    long_about = "deepmimic-rs: physically simulated characters that learn to imitate motion capture.\n\n\
+        Train:     trainer data/runs/walk.toml          (writes runs/walk/)\n\
+        Continue:  trainer --resume runs/walk\n\
+        Evaluate:  trainer eval runs/walk [--json]",
+    arg_required_else_help = true,
+    args_conflicts_with_subcommands = true
+)]
 struct Cli {
+    /// A run.toml to train (see data/runs/ for examples).
+    config: Option<PathBuf>,
+    /// Continue the run in this folder (runs/NAME) where it stopped.
+    #[arg(long, value_name = "RUN_DIR")]
+    resume: Option<PathBuf>,
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand)]
@@ -24,13 +46,18 @@ enum Command {
     /// loop closure (with a warning when it is not a complete cycle), foot penetration and the
     /// fastest joints.
     InspectMotion(inspect_motion::Args),
+    /// Evaluate a checkpoint with the test protocol: normalized return, episode length,
+    /// falls, success rate and MPJPE (deterministic policy, plain-Rust forward).
+    Eval(eval_cmd::Args),
 }
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::ImportBvh(args) => import_bvh::run(&args),
-        Command::InspectMotion(args) => inspect_motion::run(&args),
+        Some(Command::ImportBvh(args)) => import_bvh::run(&args),
+        Some(Command::InspectMotion(args)) => inspect_motion::run(&args),
+        Some(Command::Eval(args)) => eval_cmd::run(&args),
+        None => train::run(cli.config.as_deref(), cli.resume.as_deref()),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

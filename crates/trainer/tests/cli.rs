@@ -4,12 +4,11 @@
     reason = "test code: a failed unwrap is a failed test"
 )]
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use common::{repo, trainer};
+
+use std::path::PathBuf;
 
 fn shared(test: &str) -> Option<PathBuf> {
     let dir = repo().join("../shared/data");
@@ -19,19 +18,6 @@ fn shared(test: &str) -> Option<PathBuf> {
         println!("SKIP {test}: {} is absent", dir.display());
         None
     }
-}
-
-fn trainer(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_trainer"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 #[test]

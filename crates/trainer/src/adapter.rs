@@ -1,0 +1,130 @@
+//! The sim crate's `VecEnv` seen as a `ppo::Env`: normalised actions are mapped to physical
+//! PD targets, `sim::Done` to `ppo::StepEnd`, and the reward terms are summed for metrics.
+
+use std::sync::Arc;
+
+use ppo::StepEnd;
+use sim::{Done, EnvModel, VecEnv};
+
+/// How a sim episode end bootstraps in PPO.
+pub fn step_end(done: Done) -> StepEnd {
+    match done {
+        Done::Running => StepEnd::Continue,
+        // A fall and a finished non-looping clip are terminal: the value after them is 0.
+        Done::Fail | Done::Success => StepEnd::Terminal,
+        Done::TimeLimit => StepEnd::Truncated,
+        Done::Invalid => StepEnd::Discard,
+    }
+}
+
+/// PPO's spaces for a sim environment: the phase has a fixed normalisation (mean 0.5, std
+/// 0.5, i.e. DeepMimic's offset −0.5 and scale 2), the action normalisation is the sim's.
+pub fn spaces(model: &EnvModel) -> ppo::Spaces {
+    let a = &model.action_space;
+    let norm = |x: &[f32]| -> Vec<f32> {
+        x.iter()
+            .zip(&a.offset)
+            .zip(&a.scale)
+            .map(|((v, o), s)| (v - o) / s)
+            .collect()
+    };
+    ppo::Spaces {
+        obs_dim: model.obs_dim(),
+        act_dim: model.act_dim(),
+        fixed_obs: vec![(sim::obs::PHASE_INDEX, 0.5, 0.5)],
+        action_offset: a.offset.clone(),
+        action_scale: a.scale.clone(),
+        bound_low: norm(&a.low),
+        bound_high: norm(&a.high),
+    }
+}
+
+/// Reward terms and episode ends summed since the last [`SimEnvs::take_stats`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StepStats {
+    /// Sums of the pose, vel, end-effector, root and COM terms.
+    pub terms: [f64; 5],
+    /// Steps summed.
+    pub steps: u64,
+    /// Episodes that ended in a fall.
+    pub falls: u64,
+    /// Episodes that ended at the time limit.
+    pub time_limits: u64,
+    /// Episodes that ended as a success.
+    pub successes: u64,
+    /// Episodes discarded (exploded).
+    pub invalid: u64,
+}
+
+/// The vectorised imitation environment for PPO.
+pub struct SimEnvs {
+    /// The environments.
+    pub venv: VecEnv,
+    model: Arc<EnvModel>,
+    phys: Vec<f32>,
+    stats: StepStats,
+}
+
+impl SimEnvs {
+    /// `num_envs` environments of `model` seeded from `seed`.
+    pub fn new(model: Arc<EnvModel>, num_envs: usize, seed: u64) -> sim::Result<Self> {
+        let venv = VecEnv::new(model.clone(), num_envs, seed)?;
+        Ok(Self {
+            phys: vec![0.0; num_envs * model.act_dim()],
+            venv,
+            model,
+            stats: StepStats::default(),
+        })
+    }
+
+    /// The statistics gathered since the last call.
+    pub fn take_stats(&mut self) -> StepStats {
+        std::mem::take(&mut self.stats)
+    }
+}
+
+impl ppo::Env for SimEnvs {
+    fn num_envs(&self) -> usize {
+        self.venv.num_envs()
+    }
+    fn obs_dim(&self) -> usize {
+        self.venv.obs_dim()
+    }
+    fn act_dim(&self) -> usize {
+        self.venv.act_dim()
+    }
+    fn obs(&self) -> &[f32] {
+        self.venv.obs()
+    }
+    fn step(&mut self, actions: &[f32], rewards: &mut [f32], ends: &mut [StepEnd]) {
+        let d = self.model.act_dim();
+        for (p, a) in self.phys.chunks_mut(d).zip(actions.chunks(d)) {
+            self.model.action_space.denormalize(a, p);
+        }
+        self.venv.step(&self.phys);
+        for (i, info) in self.venv.infos().iter().enumerate() {
+            rewards[i] = info.reward.total;
+            ends[i] = step_end(info.done);
+            let r = &info.reward;
+            for (s, v) in
+                self.stats
+                    .terms
+                    .iter_mut()
+                    .zip([r.pose, r.vel, r.end_effector, r.root, r.com])
+            {
+                *s += f64::from(v);
+            }
+            self.stats.steps += 1;
+            match info.done {
+                Done::Fail => self.stats.falls += 1,
+                Done::TimeLimit => self.stats.time_limits += 1,
+                Done::Success => self.stats.successes += 1,
+                Done::Invalid => self.stats.invalid += 1,
+                Done::Running => {}
+            }
+        }
+    }
+    fn final_obs(&self) -> &[f32] {
+        self.venv.final_obs()
+    }
+}

@@ -1,0 +1,235 @@
+//! run.toml: one section per crate. Unknown keys are errors naming the key; every field has a
+//! documented default. Paths are relative to the run.toml's folder.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context as _, Result};
+use serde::{Deserialize, Serialize};
+
+/// `[character]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CharacterSection {
+    /// Character file: our TOML, or DeepMimic's JSON with `controller`. Default: the
+    /// project's humanoid3d.
+    pub file: PathBuf,
+    /// DeepMimic controller JSON (PD gains), only with a DeepMimic character file.
+    pub controller: Option<PathBuf>,
+}
+
+impl Default for CharacterSection {
+    fn default() -> Self {
+        Self {
+            file: PathBuf::from(crate::paths::DEFAULT_CHARACTER),
+            controller: None,
+        }
+    }
+}
+
+/// `[motion]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MotionSection {
+    /// The reference clip (DeepMimic motion JSON). Default data/motions/humanoid3d_walk.txt.
+    pub file: PathBuf,
+}
+
+impl Default for MotionSection {
+    fn default() -> Self {
+        Self {
+            file: PathBuf::from("data/motions/humanoid3d_walk.txt"),
+        }
+    }
+}
+
+/// The episode-length curriculum (DeepMimic: 0.5 s growing to 20 s).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Curriculum {
+    /// Training episode limit at the start (s). Default 0.5.
+    pub start_secs: f64,
+    /// Limit at the end (s). Default 20.
+    pub end_secs: f64,
+    /// Samples over which it grows. Default 32 000 000.
+    pub anneal_samples: u64,
+    /// The limit is `start + (end − start) · (samples / anneal)^power`. Default 4.
+    pub power: f64,
+}
+
+impl Default for Curriculum {
+    fn default() -> Self {
+        Self {
+            start_secs: 0.5,
+            end_secs: 20.0,
+            anneal_samples: 32_000_000,
+            power: 4.0,
+        }
+    }
+}
+
+impl Curriculum {
+    /// The training time limit after `samples`.
+    pub fn limit_secs(&self, samples: u64) -> f64 {
+        let x = (samples as f64 / self.anneal_samples.max(1) as f64).min(1.0);
+        self.start_secs + (self.end_secs - self.start_secs) * x.powf(self.power)
+    }
+}
+
+/// `[train]`: the training run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Run name: the folder under `runs_dir`. Default: the run.toml's file stem.
+    pub name: Option<String>,
+    /// Where run folders go, relative to the current directory. Default "runs".
+    pub runs_dir: PathBuf,
+    /// Environments stepped in parallel. Default 64.
+    pub num_envs: usize,
+    /// Worker threads for the environments; 0 = one per core. Default 0.
+    pub threads: usize,
+    /// Stop after this many samples (control steps). Default 100 000 000.
+    pub max_samples: u64,
+    /// Stop after this many minutes of wall-clock; 0 = no limit. Default 0.
+    pub max_minutes: f64,
+    /// Seed of everything random. Default 1.
+    pub seed: u64,
+    /// Run the test phase every this many iterations (and after the first). Default 25.
+    pub test_every_iters: u64,
+    /// Test episodes per test phase. Default 32.
+    pub test_episodes: usize,
+    /// Test episode length (s): the normalised return divides by its control steps.
+    /// Default 20 (600 steps at 30 Hz).
+    pub test_episode_secs: f64,
+    /// Also keep a checkpoint every this many iterations. Default 100.
+    pub checkpoint_every_iters: u64,
+    /// Training episode limit (s) when there is no curriculum. Default 10.
+    pub episode_secs: f64,
+    /// The episode-length curriculum; absent = fixed `episode_secs`. Default absent.
+    pub curriculum: Option<Curriculum>,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        Self {
+            name: None,
+            runs_dir: PathBuf::from("runs"),
+            num_envs: 64,
+            threads: 0,
+            max_samples: 100_000_000,
+            max_minutes: 0.0,
+            seed: 1,
+            test_every_iters: 25,
+            test_episodes: 32,
+            test_episode_secs: 20.0,
+            checkpoint_every_iters: 100,
+            episode_secs: 10.0,
+            curriculum: None,
+        }
+    }
+}
+
+/// The whole run.toml.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RunConfig {
+    /// `[train]`.
+    pub train: TrainConfig,
+    /// `[character]`.
+    pub character: CharacterSection,
+    /// `[motion]`.
+    pub motion: MotionSection,
+    /// `[sim]` (sim::SimConfig).
+    pub sim: sim::SimConfig,
+    /// `[episode]` (sim::EpisodeConfig).
+    pub episode: sim::EpisodeConfig,
+    /// `[reward]` (sim::RewardConfig).
+    pub reward: sim::RewardConfig,
+    /// `[ppo]` (ppo::PpoConfig).
+    pub ppo: ppo::PpoConfig,
+}
+
+impl RunConfig {
+    /// Reads a run.toml; relative paths inside it become relative to its folder (falling
+    /// back to the repository root for the shipped data).
+    pub fn load(path: &Path) -> Result<Self> {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let mut cfg: Self =
+            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let fix = |p: &mut PathBuf| {
+            if p.is_relative() {
+                let beside = dir.join(&*p);
+                *p = if beside.exists() {
+                    beside
+                } else {
+                    crate::paths::resolve_data(p)
+                };
+            }
+        };
+        fix(&mut cfg.character.file);
+        if let Some(c) = cfg.character.controller.as_mut() {
+            fix(c);
+        }
+        fix(&mut cfg.motion.file);
+        if cfg.train.name.is_none() {
+            cfg.train.name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+        }
+        cfg.validate()
+            .with_context(|| format!("{}", path.display()))?;
+        Ok(cfg)
+    }
+
+    /// Range checks of the sections that are not checked elsewhere.
+    pub fn validate(&self) -> Result<()> {
+        let t = &self.train;
+        anyhow::ensure!(t.num_envs > 0, "`train.num_envs` must be at least 1");
+        anyhow::ensure!(
+            t.test_episodes > 0,
+            "`train.test_episodes` must be at least 1"
+        );
+        anyhow::ensure!(
+            t.test_every_iters > 0,
+            "`train.test_every_iters` must be at least 1"
+        );
+        anyhow::ensure!(
+            t.checkpoint_every_iters > 0,
+            "`train.checkpoint_every_iters` must be at least 1"
+        );
+        anyhow::ensure!(
+            t.test_episode_secs > 0.0,
+            "`train.test_episode_secs` must be positive"
+        );
+        anyhow::ensure!(
+            t.episode_secs > 0.0,
+            "`train.episode_secs` must be positive"
+        );
+        anyhow::ensure!(t.max_minutes >= 0.0, "`train.max_minutes` must be >= 0");
+        if let Some(c) = &t.curriculum {
+            anyhow::ensure!(
+                c.start_secs > 0.0 && c.end_secs >= c.start_secs,
+                "`train.curriculum`: need 0 < start_secs <= end_secs"
+            );
+        }
+        self.ppo.resolve()?;
+        self.sim.validate()?;
+        self.episode.validate()?;
+        Ok(())
+    }
+
+    /// The run's name.
+    pub fn name(&self) -> String {
+        self.train.name.clone().unwrap_or_else(|| "run".into())
+    }
+
+    /// A stable hash of the resolved configuration (FNV-1a of its TOML), for checkpoints.
+    pub fn hash(&self) -> String {
+        let text = toml::to_string(self).unwrap_or_default();
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in text.bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+        format!("{h:016x}")
+    }
+}

@@ -1,0 +1,154 @@
+//! The test protocol (DeepMimic, deepmimic-spec.md §6.5; metrics of ../shared/docs/peers.md
+//! §4): deterministic episodes of `test_episode_secs` from random reference times, ended only
+//! by falls (no pose termination); normalised return = mean undiscounted return / the
+//! episode's control steps (600 for 20 s at 30 Hz).
+
+use std::sync::Arc;
+
+use serde::Serialize;
+use sim::{Done, EnvModel, ImitationEnv};
+
+/// Results of a test phase.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct EvalReport {
+    /// Episodes run.
+    pub episodes: usize,
+    /// Mean undiscounted return.
+    pub mean_return: f64,
+    /// `mean_return` / control steps per test episode.
+    pub normalized_return: f64,
+    /// Mean episode length (control steps).
+    pub episode_len_mean: f64,
+    /// Episodes that ended in a fall.
+    pub falls: usize,
+    /// Fraction of episodes that neither fell nor strayed: mean body distance to the
+    /// reference ≤ 0.5 m at every step (the PHC/UHC rule).
+    pub success_rate: f64,
+    /// Global mean per-joint position error (mm), over all test steps.
+    pub mpjpe_mm: f64,
+    /// Root-relative mean per-joint position error (mm).
+    pub mpjpe_local_mm: f64,
+}
+
+/// The episode model of the test protocol: `model` with the test length, random starts and
+/// no pose termination.
+pub fn test_model(model: &EnvModel, secs: f64) -> sim::Result<Arc<EnvModel>> {
+    let episode = sim::EpisodeConfig {
+        time_limit_secs: secs,
+        random_start: true,
+        pose_termination_m: 0.0,
+        ..model.episode.clone()
+    };
+    // `model.character` already carries the run's overrides: rebuild from it without
+    // applying them a second time, keeping its fall bodies.
+    let mut sim_cfg = model.sim.clone();
+    sim_cfg.body_overrides.clear();
+    sim_cfg.fall_contact_bodies = model
+        .character
+        .joints
+        .iter()
+        .zip(&model.character.bodies)
+        .filter(|(_, b)| b.fall_contact)
+        .map(|(j, _)| j.name.clone())
+        .collect();
+    if sim_cfg.fall_contact_bodies.is_empty() {
+        sim_cfg.fall_contact_bodies = vec![model.character.joints[0].name.clone()];
+    }
+    let reward = sim::RewardConfig::default();
+    let mut m = EnvModel::new(
+        &model.character,
+        model.clip.clone(),
+        sim_cfg,
+        episode,
+        &reward,
+    )?;
+    m.reward = model.reward.clone();
+    Ok(Arc::new(m))
+}
+
+/// A batched deterministic policy: `(observations, rows, physical actions out)`.
+pub type ActFn<'a> = dyn FnMut(&[f32], usize, &mut [f32]) + 'a;
+
+/// Runs `episodes` deterministic episodes; `act(obs, rows, actions)` writes physical actions
+/// for `rows` observations. Episodes run side by side in rayon threads in batches.
+pub fn evaluate(
+    model: &Arc<EnvModel>,
+    episodes: usize,
+    seed: u64,
+    act: &mut ActFn<'_>,
+) -> EvalReport {
+    use rayon::prelude::*;
+    let (d, a) = (model.obs_dim(), model.act_dim());
+    let steps_max = (model.episode.time_limit_secs * model.sim.control_hz)
+        .round()
+        .max(1.0);
+    let mut envs: Vec<ImitationEnv> = (0..episodes)
+        .filter_map(|i| ImitationEnv::new(model.clone(), sim::vec_env::env_seed(seed, i)).ok())
+        .collect();
+    let n = envs.len();
+    let mut obs = vec![0.0f32; n * d];
+    envs.par_iter_mut()
+        .zip(obs.par_chunks_mut(d))
+        .for_each(|(e, o)| e.reset(o));
+    let mut actions = vec![0.0f32; n * a];
+    let mut active = vec![true; n];
+    let mut ret = vec![0.0f64; n];
+    let mut len = vec![0usize; n];
+    let mut fell = vec![false; n];
+    let mut strayed = vec![false; n];
+    let (mut err_g, mut err_l, mut err_n) = (0.0f64, 0.0f64, 0u64);
+    let c = &model.character;
+    while active.iter().any(|x| *x) {
+        act(&obs, n, &mut actions);
+        let infos: Vec<Option<sim::StepInfo>> = envs
+            .par_iter_mut()
+            .zip(obs.par_chunks_mut(d))
+            .zip(actions.par_chunks(a))
+            .zip(active.par_iter())
+            .map(|(((e, o), act), on)| if *on { Some(e.step(act, o)) } else { None })
+            .collect();
+        for (i, info) in infos.into_iter().enumerate() {
+            let Some(info) = info else { continue };
+            ret[i] += f64::from(info.reward.total);
+            len[i] += 1;
+            let s = envs[i].state();
+            let r = envs[i].reference().state();
+            let nj = c.num_joints();
+            let (mut g, mut l, mut body) = (0.0f64, 0.0f64, 0.0f64);
+            for j in 0..nj {
+                g += f64::from(s.joint_pos_m[j].distance(r.joint_pos_m[j]));
+                let ls = s.joint_pos_m[j] - s.root_pos_m();
+                let lr = r.joint_pos_m[j] - r.root_pos_m();
+                l += f64::from(ls.distance(lr));
+                body += f64::from(s.body_pos_m[j].distance(r.body_pos_m[j]));
+            }
+            err_g += g / nj as f64;
+            err_l += l / nj as f64;
+            err_n += 1;
+            if len[i] > 1 && body / nj as f64 > 0.5 {
+                strayed[i] = true;
+            }
+            if info.done != Done::Running {
+                active[i] = false;
+                fell[i] = matches!(info.done, Done::Fail | Done::Invalid);
+            }
+        }
+    }
+    let k = n.max(1) as f64;
+    let mean_return = ret.iter().sum::<f64>() / k;
+    EvalReport {
+        episodes: n,
+        mean_return,
+        normalized_return: mean_return / steps_max,
+        episode_len_mean: len.iter().sum::<usize>() as f64 / k,
+        falls: fell.iter().filter(|x| **x).count(),
+        success_rate: fell
+            .iter()
+            .zip(&strayed)
+            .filter(|(f, s)| !**f && !**s)
+            .count() as f64
+            / k,
+        mpjpe_mm: 1000.0 * err_g / err_n.max(1) as f64,
+        mpjpe_local_mm: 1000.0 * err_l / err_n.max(1) as f64,
+    }
+}

@@ -1,0 +1,427 @@
+//! `trainer run.toml`: the training loop, the run folder, checkpoints and resume.
+//!
+//! Run folder `runs/<name>/`:
+//! - `config.toml`: the resolved configuration, written before the first step;
+//! - `metrics.jsonl`: one JSON object per iteration (the first rollout only seeds the
+//!   observation normaliser, so iteration 1 starts after one rollout's samples);
+//! - `checkpoints/latest.safetensors`, `best.safetensors` (best test return) and
+//!   `iter_NNNNNN.safetensors` every `checkpoint_every_iters`: policy checkpoints;
+//! - `state/agent.pt` and `state/trainer.json`: what `--resume` needs (weights, optimiser
+//!   moments, normaliser sums, learning rate, iteration, samples, clock).
+//!
+//! Every file is written atomically (temporary file, then rename). Ctrl-C stops after the
+//! current iteration, saves, and prints how to resume. A resumed run continues with the same
+//! sample count, normaliser, optimiser state and adapted learning rate; its random streams
+//! are derived from (seed, iteration), so it is as reproducible as a fresh run. Episodes that
+//! were in progress start again.
+
+use std::collections::BTreeMap;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use anyhow::{Context as _, Result};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+
+use crate::adapter::{self, SimEnvs};
+use crate::config::RunConfig;
+use crate::evaluate::{self, EvalReport};
+
+/// Where the trainer stands, saved beside the agent state.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct TrainerState {
+    /// Iterations done.
+    pub iteration: u64,
+    /// Samples (control steps) trained on.
+    pub samples: u64,
+    /// Wall-clock seconds of training so far (over all sessions).
+    pub wall_secs: f64,
+    /// Best test return so far.
+    pub best_test_return: Option<f64>,
+}
+
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    policy::write_atomic(path, bytes).with_context(|| format!("writing {}", path.display()))
+}
+
+/// Files of a run folder.
+pub struct RunDir {
+    /// The folder.
+    pub root: PathBuf,
+}
+
+impl RunDir {
+    fn config(&self) -> PathBuf {
+        self.root.join("config.toml")
+    }
+    fn metrics(&self) -> PathBuf {
+        self.root.join("metrics.jsonl")
+    }
+    fn checkpoints(&self) -> PathBuf {
+        self.root.join("checkpoints")
+    }
+    fn state(&self) -> PathBuf {
+        self.root.join("state")
+    }
+    /// The latest policy checkpoint.
+    pub fn latest(&self) -> PathBuf {
+        self.checkpoints().join("latest.safetensors")
+    }
+}
+
+fn iter_seed(seed: u64, iteration: u64, stream: u64) -> u64 {
+    seed ^ (iteration.wrapping_add(1)).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ stream.wrapping_mul(0xD1B5_4A32_D192_ED03)
+}
+
+fn shuffled(n: usize, rng: &mut Pcg64Mcg) -> Vec<usize> {
+    let mut v: Vec<usize> = (0..n).collect();
+    for i in (1..n).rev() {
+        let j = rng.random_range(0..=i);
+        v.swap(i, j);
+    }
+    v
+}
+
+/// Trains as `config_path` says, or continues the run in `resume`.
+pub fn run(config_path: Option<&Path>, resume: Option<&Path>) -> Result<()> {
+    let (cfg, dir, mut state) = match (config_path, resume) {
+        (_, Some(run)) => {
+            let dir = RunDir {
+                root: run.to_path_buf(),
+            };
+            let cfg = RunConfig::load(&dir.config()).with_context(|| {
+                format!(
+                    "{} is not a run folder (no readable config.toml)",
+                    run.display()
+                )
+            })?;
+            let text = std::fs::read_to_string(dir.state().join("trainer.json"))
+                .with_context(|| format!("{}: no saved state to resume from", run.display()))?;
+            let state: TrainerState = serde_json::from_str(&text).context("state/trainer.json")?;
+            (cfg, dir, state)
+        }
+        (Some(path), None) => {
+            let cfg = RunConfig::load(path)?;
+            let dir = RunDir {
+                root: cfg.train.runs_dir.join(cfg.name()),
+            };
+            if dir.config().exists() {
+                anyhow::bail!(
+                    "{} already holds a run; continue it with `--resume {}` or set another [train] name",
+                    dir.root.display(),
+                    dir.root.display()
+                );
+            }
+            (cfg, dir, TrainerState::default())
+        }
+        (None, None) => anyhow::bail!("give a run.toml, or --resume runs/<name>"),
+    };
+    let resumed = state.iteration > 0;
+    let ppo_cfg = cfg.ppo.resolve()?;
+
+    // The environment.
+    let character = crate::paths::load_character(
+        Some(&cfg.character.file),
+        cfg.character.controller.as_deref(),
+    )?;
+    let clip = motion::deepmimic::load_clip(&cfg.motion.file, &character)
+        .with_context(|| format!("loading the clip {}", cfg.motion.file.display()))?;
+    let mut episode = cfg.episode.clone();
+    episode.time_limit_secs = cfg.train.episode_secs;
+    let model = Arc::new(sim::EnvModel::new(
+        &character,
+        clip,
+        cfg.sim.clone(),
+        episode,
+        &cfg.reward,
+    )?);
+    let test_model = evaluate::test_model(&model, cfg.train.test_episode_secs)?;
+    let threads = if cfg.train.threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        cfg.train.threads
+    };
+    // The environments step in rayon's global pool; a second build (tests) keeps the first.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global();
+    tch::set_num_threads(threads as i32);
+    let seed = cfg.train.seed;
+    let mut envs = SimEnvs::new(
+        model.clone(),
+        cfg.train.num_envs,
+        iter_seed(seed, state.iteration, 1),
+    )?;
+
+    // The agent.
+    tch::manual_seed(seed as i64);
+    let spaces = adapter::spaces(&model);
+    let mut agent = ppo::Agent::new(ppo_cfg.clone(), spaces)?;
+    if resumed {
+        agent.load_state(&dir.state().join("agent.pt"))?;
+    }
+    let mut rollout = ppo::Rollout::new(
+        ppo_cfg.steps_per_env,
+        cfg.train.num_envs,
+        model.obs_dim(),
+        model.act_dim(),
+    );
+
+    // The run folder.
+    std::fs::create_dir_all(dir.checkpoints())?;
+    std::fs::create_dir_all(dir.state())?;
+    if !resumed {
+        write_atomic(&dir.config(), toml::to_string(&cfg)?.as_bytes())?;
+        write_atomic(&dir.metrics(), b"")?;
+    } else {
+        // Keep the metrics of the iterations the saved state covers.
+        let text = std::fs::read_to_string(dir.metrics()).unwrap_or_default();
+        let kept: String = text
+            .lines()
+            .filter(|l| {
+                serde_json::from_str::<serde_json::Value>(l)
+                    .ok()
+                    .and_then(|v| v["iteration"].as_u64())
+                    .is_some_and(|i| i <= state.iteration)
+            })
+            .map(|l| format!("{l}\n"))
+            .collect();
+        write_atomic(&dir.metrics(), kept.as_bytes())?;
+    }
+    let mut metrics = std::fs::OpenOptions::new()
+        .append(true)
+        .open(dir.metrics())?;
+    let hash = cfg.hash();
+    let meta = BTreeMap::from([
+        ("character".to_string(), model.character.name.clone()),
+        ("motion".to_string(), cfg.motion.file.display().to_string()),
+        ("sim_hz".to_string(), cfg.sim.sim_hz.to_string()),
+        ("control_hz".to_string(), cfg.sim.control_hz.to_string()),
+        ("run".to_string(), cfg.name()),
+    ]);
+
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // A second handler registration (tests running several trainings) is harmless.
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
+    }
+
+    let bar = indicatif::ProgressBar::new(cfg.train.max_samples);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} samples  {msg}  ETA {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_position(state.samples);
+    println!(
+        "trainer: {} run {} ({} envs, {} threads, {} Hz physics, ppo preset {:?}){}",
+        if resumed { "resuming" } else { "starting" },
+        dir.root.display(),
+        cfg.train.num_envs,
+        threads,
+        cfg.sim.sim_hz,
+        ppo_cfg.preset,
+        if resumed {
+            format!(
+                " at iteration {}, {} samples",
+                state.iteration, state.samples
+            )
+        } else {
+            String::new()
+        }
+    );
+
+    if !resumed {
+        // Seed the observation normaliser with one rollout before the first update
+        // (DeepMimic's initial samples), so that the first update does not see raw inputs.
+        let mut rng = Pcg64Mcg::seed_from_u64(iter_seed(seed, 0, 4));
+        rollout.collect(&agent, &mut envs, 1.0, &mut rng);
+        agent.norm.update(rollout.observations(), rollout.len());
+        agent.refresh_norm();
+        state.samples += rollout.len() as u64;
+        let _ = envs.take_stats();
+    }
+    let session_start = Instant::now();
+    let wall_before = state.wall_secs;
+    let mut last_test: Option<EvalReport> = None;
+    let save = |agent: &ppo::Agent, state: &TrainerState, name: &str| -> Result<()> {
+        let ck = agent.to_checkpoint(state.iteration, state.samples, &hash, meta.clone());
+        ck.save(&dir.checkpoints().join(name))
+            .with_context(|| format!("saving {name}"))
+    };
+    while state.samples < cfg.train.max_samples {
+        if stop.load(Ordering::SeqCst) {
+            break;
+        }
+        if cfg.train.max_minutes > 0.0 && state.wall_secs >= cfg.train.max_minutes * 60.0 {
+            break;
+        }
+        let iter_start = Instant::now();
+        let limit = cfg
+            .train
+            .curriculum
+            .as_ref()
+            .map_or(cfg.train.episode_secs, |c| c.limit_secs(state.samples));
+        envs.venv.set_time_limit_secs(limit);
+        let x = (state.samples as f64 / ppo_cfg.exploration_anneal_samples.max(1) as f64).min(1.0);
+        let rate =
+            ppo_cfg.exploration_start + (ppo_cfg.exploration_end - ppo_cfg.exploration_start) * x;
+        let mut rng = Pcg64Mcg::seed_from_u64(iter_seed(seed, state.iteration, 2));
+        let phys0 = envs.venv.counters().physics_nanos;
+        rollout.collect(&agent, &mut envs, rate, &mut rng);
+        let physics_cpu_secs = 1e-9 * (envs.venv.counters().physics_nanos - phys0) as f64;
+        let rollout_secs = iter_start.elapsed().as_secs_f64();
+        let batch = rollout.to_batch(ppo_cfg.gamma, ppo_cfg.lambda);
+        let t_update = Instant::now();
+        let upd = agent.update(&batch, |n| shuffled(n, &mut rng));
+        agent.norm.update(&batch.obs, batch.len());
+        agent.refresh_norm();
+        let update_secs = t_update.elapsed().as_secs_f64();
+        state.iteration += 1;
+        state.samples += rollout.len() as u64;
+        let stats = envs.take_stats();
+        let episodes = &rollout.episodes;
+        let train_return = if episodes.is_empty() {
+            None
+        } else {
+            Some(episodes.iter().map(|e| e.ret).sum::<f64>() / episodes.len() as f64)
+        };
+        let ep_len = if episodes.is_empty() {
+            None
+        } else {
+            Some(episodes.iter().map(|e| e.len as f64).sum::<f64>() / episodes.len() as f64)
+        };
+        let ends = (stats.falls + stats.time_limits + stats.successes + stats.invalid).max(1);
+
+        let mut test_secs = 0.0;
+        if state.iteration == 1 || state.iteration % cfg.train.test_every_iters == 0 {
+            let t0 = Instant::now();
+            let report = test(
+                &agent,
+                &test_model,
+                cfg.train.test_episodes,
+                iter_seed(seed, state.iteration, 3),
+            );
+            test_secs = t0.elapsed().as_secs_f64();
+            if state
+                .best_test_return
+                .is_none_or(|b| report.mean_return > b)
+            {
+                state.best_test_return = Some(report.mean_return);
+                save(&agent, &state, "best.safetensors")?;
+            }
+            last_test = Some(report);
+        }
+        state.wall_secs = wall_before + session_start.elapsed().as_secs_f64();
+        let iter_secs = iter_start.elapsed().as_secs_f64();
+        let terms: Vec<f64> = stats
+            .terms
+            .iter()
+            .map(|t| t / stats.steps.max(1) as f64)
+            .collect();
+        let line = serde_json::json!({
+            "iteration": state.iteration,
+            "samples": state.samples,
+            "wall_secs": state.wall_secs,
+            "samples_per_s": rollout.len() as f64 / iter_secs,
+            "train_return": train_return,
+            "test_return": last_test.as_ref().map(|t| t.mean_return),
+            "normalized_return": last_test.as_ref().map(|t| t.normalized_return),
+            "test_episode_len": last_test.as_ref().map(|t| t.episode_len_mean),
+            "tested": test_secs > 0.0,
+            "episode_len_mean": ep_len,
+            "fall_rate": stats.falls as f64 / ends as f64,
+            "invalid_episodes": stats.invalid,
+            "reward_pose": terms[0], "reward_vel": terms[1], "reward_end_effector": terms[2],
+            "reward_root": terms[3], "reward_com": terms[4],
+            "actor_loss": upd.actor_loss, "critic_loss": upd.critic_loss, "bound_loss": upd.bound_loss,
+            "approx_kl": upd.approx_kl, "clip_fraction": upd.clip_fraction,
+            "explained_variance": batch.explained_variance(),
+            "actor_lr": upd.actor_lr, "exploration_rate": rate, "time_limit_secs": limit,
+            "secs_rollout": rollout_secs, "secs_physics_cpu": physics_cpu_secs,
+            "secs_inference": rollout.inference_secs, "secs_env": rollout.env_secs,
+            "secs_update": update_secs, "secs_test": test_secs,
+        });
+        writeln!(metrics, "{line}")?;
+        metrics.flush()?;
+        if state.iteration % 10 == 0 {
+            save_state(&agent, &state, &dir)?;
+            save(&agent, &state, "latest.safetensors")?;
+        }
+        if state.iteration % cfg.train.checkpoint_every_iters == 0 {
+            save(
+                &agent,
+                &state,
+                &format!("iter_{:06}.safetensors", state.iteration),
+            )?;
+        }
+        bar.set_position(state.samples.min(cfg.train.max_samples));
+        bar.set_message(format!(
+            "it {}  {:.0} samples/s  NR {}  len {:.0}",
+            state.iteration,
+            rollout.len() as f64 / iter_secs,
+            last_test
+                .as_ref()
+                .map_or("-".to_string(), |t| format!("{:.3}", t.normalized_return)),
+            ep_len.unwrap_or(0.0)
+        ));
+    }
+    bar.finish_and_clear();
+    save_state(&agent, &state, &dir)?;
+    save(&agent, &state, "latest.safetensors")?;
+    let how = if stop.load(Ordering::SeqCst) {
+        "interrupted"
+    } else {
+        "finished"
+    };
+    println!(
+        "trainer: {how} at iteration {}, {} samples, {:.1} min; checkpoint {}{}",
+        state.iteration,
+        state.samples,
+        state.wall_secs / 60.0,
+        dir.latest().display(),
+        last_test.map_or(String::new(), |t| format!(
+            "; last test: normalized return {:.3}",
+            t.normalized_return
+        ))
+    );
+    if how == "interrupted" {
+        println!(
+            "trainer: continue with `trainer --resume {}`",
+            dir.root.display()
+        );
+    }
+    Ok(())
+}
+
+fn save_state(agent: &ppo::Agent, state: &TrainerState, dir: &RunDir) -> Result<()> {
+    agent.save_state(&dir.state().join("agent.pt"))?;
+    write_atomic(
+        &dir.state().join("trainer.json"),
+        serde_json::to_string_pretty(state)?.as_bytes(),
+    )
+}
+
+/// The test phase with the agent's deterministic policy.
+fn test(agent: &ppo::Agent, model: &Arc<sim::EnvModel>, episodes: usize, seed: u64) -> EvalReport {
+    let a = model.act_dim();
+    let space = model.action_space.clone();
+    let mut mean = Vec::new();
+    let mut values = Vec::new();
+    let mut act = |obs: &[f32], rows: usize, out: &mut [f32]| {
+        mean.resize(rows * a, 0.0);
+        values.resize(rows, 0.0);
+        agent.act(obs, rows, &mut mean, &mut values);
+        for (o, m) in out.chunks_mut(a).zip(mean.chunks(a)) {
+            space.denormalize(m, o);
+        }
+    };
+    evaluate::evaluate(model, episodes, seed, &mut act)
+}

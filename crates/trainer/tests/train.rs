@@ -1,0 +1,170 @@
+//! `trainer run.toml`, `--resume` and `eval`, run as a user would on the tiny smoke config.
+#![allow(
+    clippy::unwrap_used,
+    reason = "test code: a failed unwrap is a failed test"
+)]
+
+mod common;
+
+use common::{repo, trainer};
+
+use std::path::{Path, PathBuf};
+
+/// data/runs/smoke.toml with its runs folder in a fresh temporary directory and `extra`
+/// appended to `[train]`.
+fn smoke(test: &str, max_samples: u64) -> Option<(PathBuf, PathBuf)> {
+    let walk = repo().join("data/motions/humanoid3d_walk.txt");
+    if !walk.is_file() {
+        println!(
+            "SKIP {test}: {} is absent (run scripts/setup-data.sh)",
+            walk.display()
+        );
+        return None;
+    }
+    let dir = std::env::temp_dir().join(format!("trainer-{test}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(repo().join("data/runs/smoke.toml")).unwrap();
+    let text = text
+        .replace(
+            "max_samples = 96",
+            &format!(
+                "max_samples = {max_samples}\nruns_dir = {:?}\nname = \"smoke\"",
+                dir.join("runs")
+            ),
+        )
+        .replace(
+            "../motions/humanoid3d_walk.txt",
+            &walk.display().to_string(),
+        );
+    let cfg = dir.join("smoke.toml");
+    std::fs::write(&cfg, text).unwrap();
+    Some((dir.clone(), cfg))
+}
+
+fn metrics(run: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(run.join("metrics.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+#[test]
+fn smoke_run_writes_a_complete_run_folder() {
+    let Some((dir, cfg)) = smoke("smoke_run", 96) else {
+        return;
+    };
+    let (ok, out, err) = trainer(&[cfg.to_str().unwrap()]);
+    assert!(ok, "{out}\n{err}");
+    let run = dir.join("runs/smoke");
+    for f in [
+        "config.toml",
+        "metrics.jsonl",
+        "checkpoints/latest.safetensors",
+        "checkpoints/best.safetensors",
+        "checkpoints/iter_000002.safetensors",
+        "state/agent.pt",
+        "state/trainer.json",
+    ] {
+        assert!(run.join(f).is_file(), "{f} missing");
+    }
+    // 96 samples of 4 envs × 8 steps: one rollout seeds the normaliser, then 2 iterations,
+    // one metrics line each, with every metric.
+    let m = metrics(&run);
+    assert_eq!(m.len(), 2);
+    for (i, line) in m.iter().enumerate() {
+        assert_eq!(line["iteration"], i as u64 + 1);
+        assert_eq!(line["samples"], 32 * (i as u64 + 2));
+        for key in [
+            "wall_secs",
+            "samples_per_s",
+            "normalized_return",
+            "fall_rate",
+            "reward_pose",
+            "reward_com",
+            "actor_loss",
+            "critic_loss",
+            "approx_kl",
+            "clip_fraction",
+            "explained_variance",
+            "secs_physics_cpu",
+            "secs_update",
+        ] {
+            assert!(!line[key].is_null(), "iteration {}: {key} missing", i + 1);
+        }
+    }
+    // The checkpoint is a humanoid policy the plain-Rust crate loads: 197 in, 36 out.
+    let ck = policy::Checkpoint::load(&run.join("checkpoints/latest.safetensors")).unwrap();
+    assert_eq!(
+        (ck.obs_dim(), ck.act_dim(), ck.iteration, ck.samples),
+        (197, 36, 2, 96)
+    );
+    assert_eq!(ck.meta("sim_hz"), Some("240"));
+    // Training into the same folder again is refused with the way out.
+    let (ok, _, err) = trainer(&[cfg.to_str().unwrap()]);
+    assert!(!ok && err.contains("--resume"), "{err}");
+    // eval --json reports the documented keys.
+    let (ok, out, err) = trainer(&["eval", run.to_str().unwrap(), "--episodes", "2", "--json"]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for key in [
+        "normalized_return",
+        "success_rate",
+        "mpjpe_mm",
+        "episode_len_mean",
+    ] {
+        assert!(v[key].is_number(), "{key} missing: {out}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn resume_continues_where_the_run_stopped() {
+    let Some((dir, cfg)) = smoke("resume", 64) else {
+        return;
+    };
+    let (ok, out, err) = trainer(&[cfg.to_str().unwrap()]);
+    assert!(ok, "{out}\n{err}");
+    let run = dir.join("runs/smoke");
+    let before = policy::Checkpoint::load(&run.join("checkpoints/latest.safetensors")).unwrap();
+    assert_eq!(before.samples, 64);
+    // Raise the budget in the run's own config and continue.
+    let c = run.join("config.toml");
+    let text = std::fs::read_to_string(&c)
+        .unwrap()
+        .replace("max_samples = 64", "max_samples = 128");
+    std::fs::write(&c, text).unwrap();
+    let (ok, out, err) = trainer(&["--resume", run.to_str().unwrap()]);
+    assert!(ok, "{out}\n{err}");
+    assert!(
+        out.contains("resuming") && out.contains("iteration 1, 64 samples"),
+        "{out}"
+    );
+    let m = metrics(&run);
+    let iters: Vec<u64> = m.iter().map(|l| l["iteration"].as_u64().unwrap()).collect();
+    assert_eq!(iters, [1, 2, 3]);
+    let after = policy::Checkpoint::load(&run.join("checkpoints/latest.safetensors")).unwrap();
+    assert_eq!((after.iteration, after.samples), (3, 128));
+    // The normaliser continued from its saved sums: its mean moved on, not restarted.
+    assert_ne!(after.obs_mean, before.obs_mean);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn unknown_keys_are_named() {
+    let dir = std::env::temp_dir().join(format!("trainer-badkey-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("bad.toml");
+    std::fs::write(&cfg, "[train]\nnum_envz = 4\n").unwrap();
+    let (ok, _, err) = trainer(&[cfg.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(
+        err.contains("bad.toml") && err.contains("num_envz"),
+        "{err}"
+    );
+    std::fs::write(&cfg, "[ppo]\npreset = \"fast\"\nminibatch = 0\n").unwrap();
+    let (ok, _, err) = trainer(&[cfg.to_str().unwrap()]);
+    assert!(!ok && err.contains("ppo.minibatch"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
