@@ -8,6 +8,8 @@ mod evaluate;
 mod import_bvh;
 mod inspect_motion;
 mod paths;
+mod plot;
+mod png;
 mod train;
 
 use std::path::PathBuf;
@@ -23,7 +25,8 @@ use clap::{Parser, Subcommand};
     long_about = "deepmimic-rs: physically simulated characters that learn to imitate motion capture.\n\n\
         Train:     trainer data/runs/walk.toml          (writes runs/walk/)\n\
         Continue:  trainer --resume runs/walk\n\
-        Evaluate:  trainer eval runs/walk [--json]",
+        Evaluate:  trainer eval runs/walk [--json]\n\
+        Plot:      trainer plot runs/walk --out curve.png",
     arg_required_else_help = true,
     args_conflicts_with_subcommands = true
 )]
@@ -49,6 +52,9 @@ enum Command {
     /// Evaluate a checkpoint with the test protocol: normalized return, episode length,
     /// falls, success rate and MPJPE (deterministic policy, plain-Rust forward).
     Eval(eval_cmd::Args),
+    /// Draw a run's learning curve (normalized return and episode length against samples
+    /// and wall-clock minutes) from its metrics.jsonl into a PNG.
+    Plot(plot::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -57,6 +63,7 @@ fn main() -> std::process::ExitCode {
         Some(Command::ImportBvh(args)) => import_bvh::run(&args),
         Some(Command::InspectMotion(args)) => inspect_motion::run(&args),
         Some(Command::Eval(args)) => eval_cmd::run(&args),
+        Some(Command::Plot(args)) => plot::run(&args),
         None => train::run(cli.config.as_deref(), cli.resume.as_deref()),
     };
     match result {

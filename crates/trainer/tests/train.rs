@@ -104,6 +104,22 @@ fn smoke_run_writes_a_complete_run_folder() {
     // Training into the same folder again is refused with the way out.
     let (ok, _, err) = trainer(&[cfg.to_str().unwrap()]);
     assert!(!ok && err.contains("--resume"), "{err}");
+    // plot draws the learning curve into a PNG.
+    let png = dir.join("curve.png");
+    let (ok, out, err) = trainer(&[
+        "plot",
+        run.to_str().unwrap(),
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(ok, "{out}\n{err}");
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(
+        &bytes[..8],
+        &[0x89, b'P', b'N', b'G', 0x0D, 0x0A, 0x1A, 0x0A]
+    );
+    // 1000 × 660 RGB (the IHDR width and height, big-endian at bytes 16..24).
+    assert_eq!(&bytes[16..24], &[0, 0, 3, 232, 0, 0, 2, 148]);
     // eval --json reports the documented keys.
     let (ok, out, err) = trainer(&["eval", run.to_str().unwrap(), "--episodes", "2", "--json"]);
     assert!(ok, "{err}");
