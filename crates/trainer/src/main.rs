@@ -36,6 +36,10 @@ struct Cli {
     /// Continue the run in this folder (runs/NAME) where it stopped.
     #[arg(long, value_name = "RUN_DIR")]
     resume: Option<PathBuf>,
+    /// Only check the run.toml (configuration, character, clip, environment) and print what
+    /// it would train; no run folder is written.
+    #[arg(long, requires = "config")]
+    check: bool,
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -64,6 +68,7 @@ fn main() -> std::process::ExitCode {
         Some(Command::InspectMotion(args)) => inspect_motion::run(&args),
         Some(Command::Eval(args)) => eval_cmd::run(&args),
         Some(Command::Plot(args)) => plot::run(&args),
+        None if cli.check => train::check(cli.config.as_deref()),
         None => train::run(cli.config.as_deref(), cli.resume.as_deref()),
     };
     match result {

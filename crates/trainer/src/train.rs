@@ -87,6 +87,43 @@ fn shuffled(n: usize, rng: &mut Pcg64Mcg) -> Vec<usize> {
     v
 }
 
+/// `trainer --check run.toml`: loads everything a run needs and prints a summary.
+pub fn check(config_path: Option<&Path>) -> Result<()> {
+    let path = config_path.context("give a run.toml to check")?;
+    let cfg = RunConfig::load(path)?;
+    let ppo_cfg = cfg.ppo.resolve()?;
+    let character = crate::paths::load_character(
+        Some(&cfg.character.file),
+        cfg.character.controller.as_deref(),
+    )?;
+    let clip = motion::deepmimic::load_clip(&cfg.motion.file, &character)
+        .with_context(|| format!("loading the clip {}", cfg.motion.file.display()))?;
+    let model = sim::EnvModel::new(
+        &character,
+        clip,
+        cfg.sim.clone(),
+        cfg.episode.clone(),
+        &cfg.reward,
+    )?;
+    println!(
+        "{}: ok — run {} in {}: {} on {} ({} obs, {} actions), {} envs, {} Hz physics, ppo preset {:?} {:?}/{:?}, {} samples per iteration",
+        path.display(),
+        cfg.name(),
+        cfg.train.runs_dir.display(),
+        cfg.motion.file.display(),
+        model.character.name,
+        model.obs_dim(),
+        model.act_dim(),
+        cfg.train.num_envs,
+        cfg.sim.sim_hz,
+        ppo_cfg.preset,
+        ppo_cfg.actor_hidden,
+        ppo_cfg.critic_hidden,
+        cfg.train.num_envs * ppo_cfg.steps_per_env
+    );
+    Ok(())
+}
+
 /// Trains as `config_path` says, or continues the run in `resume`.
 pub fn run(config_path: Option<&Path>, resume: Option<&Path>) -> Result<()> {
     let (cfg, dir, mut state) = match (config_path, resume) {

@@ -184,3 +184,27 @@ fn unknown_keys_are_named() {
     assert!(!ok && err.contains("ppo.minibatch"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn every_shipped_run_config_checks() {
+    let walk = repo().join("data/motions/humanoid3d_walk.txt");
+    if !walk.is_file() {
+        println!(
+            "SKIP every_shipped_run_config_checks: {} is absent (run scripts/setup-data.sh)",
+            walk.display()
+        );
+        return;
+    }
+    let mut n = 0;
+    for entry in std::fs::read_dir(repo().join("data/runs")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let (ok, out, err) = trainer(&["--check", path.to_str().unwrap()]);
+            assert!(ok && out.contains(": ok"), "{}: {out}{err}", path.display());
+            assert!(out.contains("197 obs, 36 actions"), "{out}");
+            n += 1;
+        }
+    }
+    // walk, run, jump, walk_paper, smoke.
+    assert!(n >= 5, "only {n} run configs");
+}
