@@ -1,8 +1,9 @@
 //! The `[ppo]` section: a preset plus optional overrides of any of its values.
 //!
-//! `paper` is DeepMimic v2018's agent (deepmimic-spec.md §7). `fast`, the default, is our
-//! own choice for this 2-core machine (docs/RESULTS.md gives the runs behind each value; the
-//! starting point is ../shared/docs/learning-notes.md §6).
+//! `paper` is DeepMimic v2018's agent (deepmimic-spec.md §7). `fast`, the default, is to be
+//! our tuned choice for this 2-core machine; today it holds the starting point of
+//! ../shared/docs/learning-notes.md §6, and docs/RESULTS.md records the A/B runs made so far
+//! (the first, on the KL target, did not change it).
 
 use serde::{Deserialize, Serialize};
 
@@ -211,7 +212,7 @@ impl Resolved {
                 normalizer_samples: 1_000_000,
                 actor_init_output_scale: 0.01,
             },
-            // learning-notes.md §6, adjusted by the A/B runs of docs/RESULTS.md.
+            // learning-notes.md §6; docs/RESULTS.md records the A/B runs made on it.
             Preset::Fast => Self {
                 preset,
                 device: "cpu".into(),
