@@ -74,6 +74,16 @@ pub fn gaussian_log_prob(a: &[f32], mean: &[f32], std: &[f32]) -> f32 {
     lp
 }
 
+/// A uniformly random permutation of `0..n` (Fisher–Yates), for minibatch order.
+pub fn permutation(n: usize, rng: &mut impl Rng) -> Vec<usize> {
+    let mut v: Vec<usize> = (0..n).collect();
+    for i in (1..n).rev() {
+        let j = rng.random_range(0..=i);
+        v.swap(i, j);
+    }
+    v
+}
+
 fn standard_normal(rng: &mut impl Rng) -> f32 {
     // Box–Muller.
     let u1: f64 = rng.random_range(f64::EPSILON..1.0);

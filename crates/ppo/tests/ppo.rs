@@ -166,7 +166,7 @@ fn learns_the_toy_task_to_its_known_return() {
         let batch = rollout.to_batch(cfg.gamma, cfg.lambda);
         agent.norm.update(&batch.obs, batch.len());
         let mut shuffle_rng = Pcg64Mcg::seed_from_u64(3);
-        agent.update(&batch, |n| shuffled(n, &mut shuffle_rng));
+        agent.update(&batch, |n| ppo::rollout::permutation(n, &mut shuffle_rng));
         agent.refresh_norm();
     }
     let after = test_reward(&agent);
@@ -178,15 +178,6 @@ fn learns_the_toy_task_to_its_known_return() {
         after > 0.95,
         "PPO reached only {after} of the optimum 1 per step"
     );
-}
-
-fn shuffled(n: usize, rng: &mut Pcg64Mcg) -> Vec<usize> {
-    let mut v: Vec<usize> = (0..n).collect();
-    for i in (1..n).rev() {
-        let j = rng.random_range(0..=i);
-        v.swap(i, j);
-    }
-    v
 }
 
 #[test]
@@ -245,7 +236,7 @@ fn saved_state_resumes_exactly() {
         let batch = rollout.to_batch(0.95, 0.95);
         agent.norm.update(&batch.obs, batch.len());
         let mut srng = Pcg64Mcg::seed_from_u64(9);
-        let s = agent.update(&batch, |n| shuffled(n, &mut srng));
+        let s = agent.update(&batch, |n| ppo::rollout::permutation(n, &mut srng));
         agent.refresh_norm();
         s
     };

@@ -194,13 +194,7 @@ impl ActionSpace {
 mod tests {
     use super::*;
 
-    fn humanoid() -> Character {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../data/characters/humanoid3d.toml"
-        );
-        motion::character_toml::load(std::path::Path::new(path)).unwrap_or_else(|e| panic!("{e}"))
-    }
+    use crate::test_support::humanoid;
 
     #[test]
     #[allow(

@@ -62,13 +62,7 @@ mod tests {
     use super::*;
     use crate::config::BodyOverride;
 
-    fn humanoid() -> Character {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../data/characters/humanoid3d.toml"
-        );
-        motion::character_toml::load(std::path::Path::new(path)).unwrap_or_else(|e| panic!("{e}"))
-    }
+    use crate::test_support::humanoid;
 
     #[test]
     fn heavy_left_thigh_and_fall_list() {

@@ -38,3 +38,15 @@ pub use state::CharState;
 pub use termination::Done;
 pub use vec_env::VecEnv;
 pub use world::{RootMode, SimWorld};
+
+#[cfg(test)]
+mod test_support {
+    /// Our humanoid (data/characters/humanoid3d.toml, in git), for unit tests.
+    pub fn humanoid() -> motion::Character {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../data/characters/humanoid3d.toml"
+        );
+        motion::character_toml::load(std::path::Path::new(path)).unwrap_or_else(|e| panic!("{e}"))
+    }
+}

@@ -23,7 +23,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context as _, Result};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
@@ -76,15 +76,6 @@ impl RunDir {
 fn iter_seed(seed: u64, iteration: u64, stream: u64) -> u64 {
     seed ^ (iteration.wrapping_add(1)).wrapping_mul(0x9E37_79B9_7F4A_7C15)
         ^ stream.wrapping_mul(0xD1B5_4A32_D192_ED03)
-}
-
-fn shuffled(n: usize, rng: &mut Pcg64Mcg) -> Vec<usize> {
-    let mut v: Vec<usize> = (0..n).collect();
-    for i in (1..n).rev() {
-        let j = rng.random_range(0..=i);
-        v.swap(i, j);
-    }
-    v
 }
 
 /// `trainer --check run.toml`: loads everything a run needs and prints a summary.
@@ -317,7 +308,7 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>) -> Result<()> {
         let rollout_secs = iter_start.elapsed().as_secs_f64();
         let batch = rollout.to_batch(ppo_cfg.gamma, ppo_cfg.lambda);
         let t_update = Instant::now();
-        let upd = agent.update(&batch, |n| shuffled(n, &mut rng));
+        let upd = agent.update(&batch, |n| ppo::rollout::permutation(n, &mut rng));
         agent.norm.update(&batch.obs, batch.len());
         agent.refresh_norm();
         let update_secs = t_update.elapsed().as_secs_f64();
