@@ -4,6 +4,7 @@
 #   motion   formats + kinematics: no physics, no learning, no GPU
 #   sim      physics: no learning, no GPU
 #   policy   checkpoint + plain-Rust inference: no tch, no physics, no GPU
+#   runspec  run-file environment sections: no learning, no GPU
 #   ppo      learning: no physics, no GPU
 #   trainer  the binary: no GPU
 #   viewer   the app: never libtorch
@@ -17,6 +18,7 @@ rules=(
   "motion:rapier3d tch torch-sys wgpu egui eframe sim ppo policy viewer trainer"
   "sim:tch torch-sys wgpu egui eframe ppo policy viewer trainer"
   "policy:tch torch-sys rapier3d wgpu egui eframe motion sim ppo viewer trainer"
+  "runspec:tch torch-sys wgpu egui eframe ppo policy viewer trainer"
   "ppo:rapier3d wgpu egui eframe sim viewer trainer"
   "trainer:wgpu egui eframe viewer"
   "viewer:tch torch-sys ppo trainer"

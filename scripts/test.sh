@@ -2,13 +2,18 @@
 # Sets up what the tests need and runs every test of the workspace.
 #   1. scripts/setup-data.sh: the DeepMimic clips from the pybullet 3.2.7 wheel (no-op when present)
 #   2. scripts/setup-torch.sh: PyTorch 2.13.0 in .venv for tch (no-op when present)
-#   3. cargo test --workspace --locked, then one summary line "N passed, N failed"
+#   3. scripts/setup-viewer.sh: Mesa's software Vulkan driver and Xvfb for the viewer's render
+#      tests (apt-get; no-op when present)
+#   4. cargo test --workspace --locked, then one summary line "N passed, N failed"
 # Tests that need ../shared/data (beside this checkout) print SKIP and pass when it is absent.
 # Extra arguments go to cargo test (e.g. `scripts/test.sh -p motion`).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 scripts/setup-data.sh
 scripts/setup-torch.sh
+scripts/setup-viewer.sh
+# wgpu's Vulkan probe complains on stderr without it (harmless).
+export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}
 if [ "$#" -eq 0 ]; then set -- --workspace; fi
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT

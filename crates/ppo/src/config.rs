@@ -1,9 +1,12 @@
 //! The `[ppo]` section: a preset plus optional overrides of any of its values.
 //!
-//! `paper` is DeepMimic v2018's agent (deepmimic-spec.md §7). `fast`, the default, is to be
-//! our tuned choice for this 2-core machine; today it holds the starting point of
-//! ../shared/docs/learning-notes.md §6, and docs/RESULTS.md records the A/B runs made so far
-//! (the first, on the KL target, did not change it).
+//! `paper` is DeepMimic v2018's agent (deepmimic-spec.md §7). `fast`, the default, is our
+//! choice for this 2-core machine, started from ../shared/docs/learning-notes.md §6 and
+//! checked value by value in A/B runs (docs/RESULTS.md): KL target 0.01 against 0.05 (no
+//! difference over 15 min; kept), action std 0.05 against 0.025 (0.025 slower; kept 0.05),
+//! γ 0.95 against 0.99 (0.99 slower over the first 7 min; kept 0.95). The largest gains so far
+//! came from outside PPO and live in the run configuration (`data/runs/walk.toml`): residual
+//! PD targets and 120 Hz physics.
 
 use serde::{Deserialize, Serialize};
 
@@ -212,7 +215,7 @@ impl Resolved {
                 normalizer_samples: 1_000_000,
                 actor_init_output_scale: 0.01,
             },
-            // learning-notes.md §6; docs/RESULTS.md records the A/B runs made on it.
+            // learning-notes.md §6; each value's A/B runs are in docs/RESULTS.md.
             Preset::Fast => Self {
                 preset,
                 device: "cpu".into(),

@@ -8,6 +8,10 @@
 //!   clamped to 2π;
 //! - revolute: 1 number, the target angle (rad).
 //!
+//! With [`ActionMode::Residual`] the same numbers are composed with the reference pose of the
+//! step's end time (spherical `q_ref · q_action`, revolute `θ_ref + a`) and revolute offsets
+//! are 0, so the zero normalised action is the clip itself as targets.
+//!
 //! Normalisation: the policy works in units `a_n = (a − offset) / scale`. With `lo`/`hi` the
 //! lowest/highest of the joint's limits (±π when it has none) and `Δ = hi − lo`,
 //! `m = (lo + hi)/2`: spherical θ has offset 0 and scale 2Δ, the axis offset (0, 0, 0.2) and
@@ -21,7 +25,7 @@ use glam::{Quat, Vec3};
 use motion::math::{quat_to_rotvec, rotvec_to_quat};
 use motion::{Character, JointCoord, JointKind, Pose};
 
-use crate::config::ActionEncoding;
+use crate::config::{ActionEncoding, ActionMode};
 use crate::pd::JointTarget;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -35,6 +39,7 @@ struct ActionJoint {
 #[derive(Clone, Debug, PartialEq)]
 pub struct ActionSpace {
     encoding: ActionEncoding,
+    mode: ActionMode,
     joints: Vec<ActionJoint>,
     num_joints: usize,
     /// Per component: `a = offset + scale · a_n`.
@@ -61,10 +66,11 @@ fn limit_range(limits: &[[f32; 2]]) -> (f32, f32) {
 }
 
 impl ActionSpace {
-    /// The action space of `character` with `encoding`.
-    pub fn new(character: &Character, encoding: ActionEncoding) -> Self {
+    /// The action space of `character` with `encoding` and `mode`.
+    pub fn new(character: &Character, encoding: ActionEncoding, mode: ActionMode) -> Self {
         let mut s = Self {
             encoding,
+            mode,
             joints: Vec::new(),
             num_joints: character.num_joints(),
             offset: Vec::new(),
@@ -94,7 +100,13 @@ impl ActionSpace {
                         push(0.0, PI, -2.0 * PI, 2.0 * PI);
                     }
                 }
-                (JointKind::Revolute, _) => push(m, 2.0 * d, m - 2.0 * d, m + 2.0 * d),
+                (JointKind::Revolute, _) => {
+                    let centre = match mode {
+                        ActionMode::Absolute => m,
+                        ActionMode::Residual => 0.0,
+                    };
+                    push(centre, 2.0 * d, centre - 2.0 * d, centre + 2.0 * d);
+                }
                 _ => continue,
             }
             s.joints.push(ActionJoint {
@@ -116,6 +128,11 @@ impl ActionSpace {
         self.encoding
     }
 
+    /// Absolute or residual targets.
+    pub fn mode(&self) -> ActionMode {
+        self.mode
+    }
+
     /// Physical action from normalised units.
     pub fn denormalize(&self, normalized: &[f32], out: &mut [f32]) {
         for (i, (o, n)) in out.iter_mut().zip(normalized).enumerate() {
@@ -130,7 +147,34 @@ impl ActionSpace {
         }
     }
 
-    /// PD targets (one per joint) from a physical action of length [`ActionSpace::dim`].
+    /// PD targets (one per joint) from a physical action of length [`ActionSpace::dim`]:
+    /// the action itself ([`ActionMode::Absolute`]) or composed with `reference`, the pose
+    /// of the step's end time ([`ActionMode::Residual`]).
+    pub fn decode_with_reference(
+        &self,
+        action: &[f32],
+        reference: &Pose,
+        targets: &mut Vec<JointTarget>,
+    ) {
+        self.decode(action, targets);
+        if self.mode == ActionMode::Absolute {
+            return;
+        }
+        for aj in &self.joints {
+            let t = &mut targets[aj.joint];
+            *t = match (*t, reference.joints[aj.joint]) {
+                (JointTarget::Rotation(q), JointCoord::Rotation(r)) => {
+                    JointTarget::Rotation(motion::math::quat_try_normalize(r * q).unwrap_or(r))
+                }
+                (JointTarget::Angle(a), JointCoord::Angle(r)) => JointTarget::Angle(r + a),
+                (other, _) => other,
+            };
+        }
+    }
+
+    /// PD targets (one per joint) from a physical action of length [`ActionSpace::dim`],
+    /// read as absolute targets whatever the mode (see
+    /// [`ActionSpace::decode_with_reference`]).
     pub fn decode(&self, action: &[f32], targets: &mut Vec<JointTarget>) {
         targets.clear();
         targets.resize(self.num_joints, JointTarget::None);
@@ -203,9 +247,12 @@ mod tests {
     )]
     fn humanoid_dimensions_and_spec_table() {
         let c = humanoid();
-        let a = ActionSpace::new(&c, ActionEncoding::AxisAngle);
+        let a = ActionSpace::new(&c, ActionEncoding::AxisAngle, ActionMode::Absolute);
         assert_eq!(a.dim(), 36);
-        assert_eq!(ActionSpace::new(&c, ActionEncoding::ExpMap).dim(), 28);
+        assert_eq!(
+            ActionSpace::new(&c, ActionEncoding::ExpMap, ActionMode::Absolute).dim(),
+            28
+        );
         // deepmimic-spec.md §4.3 table: chest σ 4.8, bounds ±4.8; hips σ 8.28, [−7.78, 8.78];
         // knees μ −1.57, σ 6.28, [−7.85, 4.71]. Component order: chest 0..4, neck 4..8,
         // right_hip 8..12, right_knee 12.
@@ -228,7 +275,7 @@ mod tests {
     fn encode_decode_round_trip() {
         let c = humanoid();
         for enc in [ActionEncoding::AxisAngle, ActionEncoding::ExpMap] {
-            let a = ActionSpace::new(&c, enc);
+            let a = ActionSpace::new(&c, enc, ActionMode::Absolute);
             let mut pose = Pose::rest(&c);
             pose.joints[1] =
                 JointCoord::Rotation(Quat::from_rotation_y(0.4) * Quat::from_rotation_x(-0.3));
@@ -245,5 +292,52 @@ mod tests {
             }
             assert_eq!(t[4], JointTarget::Angle(-0.9));
         }
+    }
+
+    #[test]
+    #[allow(
+        clippy::approx_constant,
+        reason = "6.28 is the knee's 2·(0 − (−3.14)), not τ"
+    )]
+    fn residual_zero_action_is_the_reference() {
+        // Hand-worked: the zero normalised action decodes to θ = 0 (identity) and revolute 0,
+        // so the composed targets are the reference's own joint coordinates.
+        let c = humanoid();
+        let a = ActionSpace::new(&c, ActionEncoding::AxisAngle, ActionMode::Residual);
+        assert_eq!(a.offset[12], 0.0);
+        assert!((a.low[12] + 6.28).abs() < 1e-3 && (a.high[12] - 6.28).abs() < 1e-3);
+        let mut reference = Pose::rest(&c);
+        let r = Quat::from_rotation_y(0.4) * Quat::from_rotation_x(-0.3);
+        reference.joints[1] = JointCoord::Rotation(r);
+        reference.joints[4] = JointCoord::Angle(-0.9);
+        let mut phys = vec![0.0; a.dim()];
+        a.denormalize(&vec![0.0; a.dim()], &mut phys);
+        let mut t = Vec::new();
+        a.decode_with_reference(&phys, &reference, &mut t);
+        match t[1] {
+            JointTarget::Rotation(q) => assert!(motion::math::quat_angle(q * r.conjugate()) < 1e-6),
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(t[4], JointTarget::Angle(-0.9));
+        // A knee action of +0.3 rad on top of the reference: −0.9 + 0.3 = −0.6.
+        phys[12] = 0.3;
+        // θ = 0.5 rad about x on the chest: target r · R_x(0.5).
+        phys[0] = 0.5;
+        phys[1] = 1.0;
+        phys[2] = 0.0;
+        phys[3] = 0.0;
+        a.decode_with_reference(&phys, &reference, &mut t);
+        assert!(matches!(t[4], JointTarget::Angle(x) if (x + 0.6).abs() < 1e-6));
+        match t[1] {
+            JointTarget::Rotation(q) => {
+                let want = r * Quat::from_rotation_x(0.5);
+                assert!(motion::math::quat_angle(q * want.conjugate()) < 1e-6);
+            }
+            other => panic!("{other:?}"),
+        }
+        // Absolute mode ignores the reference.
+        let abs = ActionSpace::new(&c, ActionEncoding::AxisAngle, ActionMode::Absolute);
+        abs.decode_with_reference(&phys, &reference, &mut t);
+        assert_eq!(t[4], JointTarget::Angle(0.3));
     }
 }

@@ -31,6 +31,20 @@ pub enum ActionEncoding {
     ExpMap,
 }
 
+/// What the action's PD targets are relative to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ActionMode {
+    /// DeepMimic: the targets themselves; the zero normalised action puts every revolute
+    /// joint at the centre of its range (the knees at −1.57 rad).
+    #[default]
+    Absolute,
+    /// Residual (PHC's `res_action`): the targets are the reference pose of the step's end
+    /// time composed with the action (spherical: `q_ref · q_action`; revolute: `θ_ref + a`),
+    /// so the zero action tracks the clip open loop. Offsets of revolute joints are 0.
+    Residual,
+}
+
 /// A per-body change to the character (for example the study's 10x heavier left thigh).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -97,6 +111,8 @@ pub struct SimConfig {
     pub pd_method: PdMethod,
     /// Spherical-joint action encoding. Default `axis_angle` (DeepMimic v2018, 36-D).
     pub action_encoding: ActionEncoding,
+    /// Targets absolute (DeepMimic) or residual to the reference pose. Default `absolute`.
+    pub action_mode: ActionMode,
     /// Bodies whose ground contact ends the episode as a fall, by joint name. Empty = the
     /// character's own `fall_contact` flags. Default: every body except the ankles (the
     /// DeepMimic walk/run/jump arguments `--fall_contact_bodies 0 1 2 3 4 6 7 8 9 10 12 13 14`).
@@ -121,6 +137,7 @@ impl Default for SimConfig {
             friction: 0.9,
             pd_method: PdMethod::SpringLimited,
             action_encoding: ActionEncoding::AxisAngle,
+            action_mode: ActionMode::Absolute,
             fall_contact_bodies: [
                 "root",
                 "chest",

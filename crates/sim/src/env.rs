@@ -20,7 +20,7 @@ use rand_pcg::Pcg64Mcg;
 
 use crate::action::ActionSpace;
 use crate::character::prepare_character;
-use crate::config::{EpisodeConfig, RewardConfig, SimConfig};
+use crate::config::{ActionMode, EpisodeConfig, RewardConfig, SimConfig};
 use crate::error::{Error, Result};
 use crate::obs;
 use crate::pd::JointTarget;
@@ -70,7 +70,7 @@ impl EnvModel {
         }
         SimWorld::new(&character, &sim, RootMode::Free)?;
         Ok(Self {
-            action_space: ActionSpace::new(&character, sim.action_encoding),
+            action_space: ActionSpace::new(&character, sim.action_encoding, sim.action_mode),
             reward: RewardModel::new(&character, reward)?,
             character,
             clip,
@@ -141,6 +141,18 @@ pub struct ImitationEnv {
     time_limit_secs: f64,
     next_time_limit_secs: f64,
     counters: EnvCounters,
+    push: Option<Push>,
+}
+
+/// An external push: a constant force on one body's centre for a while.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Push {
+    /// The body (joint index).
+    pub body: usize,
+    /// Force (N, world frame).
+    pub force_n: Vec3,
+    /// Time left (s).
+    pub remaining_secs: f64,
 }
 
 impl ImitationEnv {
@@ -161,6 +173,7 @@ impl ImitationEnv {
             time_limit_secs: model.episode.time_limit_secs,
             next_time_limit_secs: model.episode.time_limit_secs,
             counters: EnvCounters::default(),
+            push: None,
             model,
         })
     }
@@ -209,6 +222,7 @@ impl ImitationEnv {
             self.world = w;
         }
         self.time_limit_secs = self.next_time_limit_secs;
+        self.push = None;
         m.clip.sample_pose_into(time_secs, &mut self.scratch_pose);
         m.clip.sample_vel_into(time_secs, &mut self.scratch_vel);
         let root = self.scratch_pose.root_pos_m;
@@ -247,10 +261,29 @@ impl ImitationEnv {
         let m = Arc::clone(&self.model);
         let c = &m.character;
         assert_eq!(action.len(), m.act_dim(), "action of the wrong length");
-        m.action_space.decode(action, &mut self.targets);
+        let dt = m.control_dt_secs();
+        if m.action_space.mode() == ActionMode::Residual {
+            // The reference pose at the end of this control step, as the absolute targets
+            // of DeepMimic's open-loop tracking would be.
+            m.clip
+                .sample_pose_into(self.reference.time_secs() + dt, &mut self.scratch_pose);
+            m.action_space
+                .decode_with_reference(action, &self.scratch_pose, &mut self.targets);
+        } else {
+            m.action_space.decode(action, &mut self.targets);
+        }
         let mut fall_contact = false;
+        let physics_dt = 1.0 / m.sim.sim_hz;
         for _ in 0..m.substeps {
             self.world.apply_pd(&self.targets);
+            self.world.set_push(
+                self.push
+                    .filter(|p| p.remaining_secs > 0.5 * physics_dt)
+                    .map(|p| (p.body, p.force_n)),
+            );
+            if let Some(p) = self.push.as_mut() {
+                p.remaining_secs -= physics_dt;
+            }
             let t0 = Instant::now();
             self.world.step();
             self.counters.physics_nanos += t0.elapsed().as_nanos() as u64;
@@ -266,7 +299,6 @@ impl ImitationEnv {
             }
         }
         self.counters.steps += 1;
-        let dt = m.control_dt_secs();
         self.elapsed_secs += dt;
         self.world.read_state(&mut self.state);
         let t_ref = self.reference.time_secs() + dt;
@@ -331,6 +363,29 @@ impl ImitationEnv {
     fn write_obs(&self, out: &mut [f32]) {
         let phase = self.model.clip.phase(self.reference.time_secs()) as f32;
         obs::write(&self.state, phase, out);
+    }
+
+    /// Pushes body `body` (joint index) with a constant force `force_n` (N, world frame)
+    /// on its centre for `duration_secs`, from the next physics step on (the impulse is
+    /// `force_n · duration_secs`). Replaces a push in progress; a reset cancels it.
+    pub fn push(&mut self, body: usize, force_n: Vec3, duration_secs: f64) {
+        self.push = (body < self.model.character.num_joints()).then_some(Push {
+            body,
+            force_n,
+            remaining_secs: duration_secs,
+        });
+    }
+
+    /// The push in progress, if any.
+    pub fn active_push(&self) -> Option<Push> {
+        // Half a physics step: the rounding left after whole steps is not a push.
+        let half_step = 0.5 / self.model.sim.sim_hz;
+        self.push.filter(|p| p.remaining_secs > half_step)
+    }
+
+    /// Per body: whether it touched the ground in the last physics step.
+    pub fn ground_contacts(&self) -> &[bool] {
+        self.world.ground_contact()
     }
 
     /// The simulated character's state.

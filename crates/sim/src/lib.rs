@@ -27,10 +27,10 @@ pub mod world;
 pub use action::ActionSpace;
 pub use character::prepare_character;
 pub use config::{
-    ActionEncoding, BodyOverride, EpisodeConfig, PdMethod, PhysicsTuning, RewardConfig,
+    ActionEncoding, ActionMode, BodyOverride, EpisodeConfig, PdMethod, PhysicsTuning, RewardConfig,
     RewardFormula, RewardTermValues, SimConfig,
 };
-pub use env::{EnvCounters, EnvModel, ImitationEnv, StepInfo};
+pub use env::{EnvCounters, EnvModel, ImitationEnv, Push, StepInfo};
 pub use error::{Error, Result};
 pub use pd::JointTarget;
 pub use reward::{RewardModel, RewardTerms};

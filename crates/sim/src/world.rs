@@ -87,6 +87,8 @@ pub struct SimWorld {
     last_scale: Vec<f32>,
     /// Per joint: ground contact after the last step.
     ground_contact: Vec<bool>,
+    /// An external force (N) on a body's centre for the next steps: (joint, force).
+    push: Option<(usize, Vec3)>,
 }
 
 fn collider_for(shape: &Shape) -> ColliderBuilder {
@@ -332,6 +334,7 @@ impl SimWorld {
             last_error: vec![Vec3::ZERO; n],
             last_scale: vec![1.0; n],
             ground_contact: vec![false; n],
+            push: None,
         };
         let vel = PoseVel::zero(character);
         kin.compute_with_vel(character, &rest, &vel);
@@ -567,9 +570,36 @@ impl SimWorld {
         }
     }
 
+    /// Sets (or with `None` removes) an external force `force_n` (N, world frame) on body
+    /// `joint`'s centre, applied at every following [`SimWorld::step`] until removed: a
+    /// push. A joint out of range is ignored.
+    pub fn set_push(&mut self, push: Option<(usize, Vec3)>) {
+        self.push = push.filter(|(j, f)| *j < self.slots.len() && f.is_finite());
+    }
+
+    /// The push in effect, if any.
+    pub fn push(&self) -> Option<(usize, Vec3)> {
+        self.push
+    }
+
     /// Advances one physics step and refreshes the ground-contact flags.
     pub fn step(&mut self) {
+        let pushed = self.push.and_then(|(j, force)| {
+            let slot = &self.slots[j];
+            let rb = self.world.bodies.get_mut(slot.body)?;
+            let point = rb.position().transform_point(slot.body_local_m);
+            rb.add_force_at_point(force, point, true);
+            Some(slot.body)
+        });
         self.world.step();
+        // User forces persist in rapier until reset; the PD never uses forces, and explicit
+        // P torques are re-set before every step, so clearing both here is safe.
+        if let Some(body) = pushed
+            && let Some(rb) = self.world.bodies.get_mut(body)
+        {
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+        }
         self.ground_contact.fill(false);
         for pair in self.world.narrow_phase.contact_pairs_with(self.ground) {
             let other = if pair.collider1 == self.ground {

@@ -15,6 +15,7 @@ use sim::{CharState, JointTarget, PdMethod, RootMode, SimConfig, SimWorld};
 fn free_root_stands_for_two_seconds() {
     let c = common::humanoid();
     for (hz, method) in [
+        (120.0, PdMethod::SpringLimited),
         (240.0, PdMethod::SpringLimited),
         (600.0, PdMethod::SpringLimited),
         (1200.0, PdMethod::Spring),

@@ -22,7 +22,7 @@ fn random_target_torques(method: PdMethod) -> Option<(f64, f64)> {
         pd_method: method,
         ..SimConfig::default()
     };
-    let space = ActionSpace::new(&c, cfg.action_encoding);
+    let space = ActionSpace::new(&c, cfg.action_encoding, cfg.action_mode);
     let mut rng = Pcg64Mcg::seed_from_u64(1);
     let mut kin = Kinematics::new(&c);
     let mut report = TorqueReport::default();

@@ -6,41 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context as _, Result};
 use serde::{Deserialize, Serialize};
 
-/// `[character]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct CharacterSection {
-    /// Character file: our TOML, or DeepMimic's JSON with `controller`. Default: the
-    /// project's humanoid3d.
-    pub file: PathBuf,
-    /// DeepMimic controller JSON (PD gains), only with a DeepMimic character file.
-    pub controller: Option<PathBuf>,
-}
-
-impl Default for CharacterSection {
-    fn default() -> Self {
-        Self {
-            file: PathBuf::from(crate::paths::DEFAULT_CHARACTER),
-            controller: None,
-        }
-    }
-}
-
-/// `[motion]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct MotionSection {
-    /// The reference clip (DeepMimic motion JSON). Default data/motions/humanoid3d_walk.txt.
-    pub file: PathBuf,
-}
-
-impl Default for MotionSection {
-    fn default() -> Self {
-        Self {
-            file: PathBuf::from("data/motions/humanoid3d_walk.txt"),
-        }
-    }
-}
+pub use runspec::{CharacterSection, MotionSection};
 
 /// The episode-length curriculum (DeepMimic: 0.5 s growing to 20 s).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -93,7 +59,8 @@ pub struct TrainConfig {
     pub max_minutes: f64,
     /// Seed of everything random. Default 1.
     pub seed: u64,
-    /// Run the test phase every this many iterations (and after the first). Default 25.
+    /// Run the test phase every this many iterations (and after the first and the last).
+    /// Default 25.
     pub test_every_iters: u64,
     /// Test episodes per test phase. Default 32.
     pub test_episodes: usize,
@@ -157,21 +124,10 @@ impl RunConfig {
         let mut cfg: Self =
             toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        let fix = |p: &mut PathBuf| {
-            if p.is_relative() {
-                let beside = dir.join(&*p);
-                *p = if beside.exists() {
-                    beside
-                } else {
-                    crate::paths::resolve_data(p)
-                };
-            }
-        };
-        fix(&mut cfg.character.file);
-        if let Some(c) = cfg.character.controller.as_mut() {
-            fix(c);
-        }
-        fix(&mut cfg.motion.file);
+        let mut spec = cfg.env_spec();
+        spec.resolve_paths(dir);
+        cfg.character = spec.character;
+        cfg.motion = spec.motion;
         if cfg.train.name.is_none() {
             cfg.train.name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
         }
@@ -215,6 +171,17 @@ impl RunConfig {
         self.sim.validate()?;
         self.episode.validate()?;
         Ok(())
+    }
+
+    /// The environment sections (what the viewer reads back from the run folder).
+    pub fn env_spec(&self) -> runspec::EnvSpec {
+        runspec::EnvSpec {
+            character: self.character.clone(),
+            motion: self.motion.clone(),
+            sim: self.sim.clone(),
+            episode: self.episode.clone(),
+            reward: self.reward.clone(),
+        }
     }
 
     /// The run's name.

@@ -52,18 +52,7 @@ pub fn run(args: &Args) -> Result<()> {
     let (config, ck_path) = locate(&args.target)?;
     let cfg = RunConfig::load(&config)
         .with_context(|| format!("reading the run's {}", config.display()))?;
-    let character = crate::paths::load_character(
-        Some(&cfg.character.file),
-        cfg.character.controller.as_deref(),
-    )?;
-    let clip = motion::deepmimic::load_clip(&cfg.motion.file, &character)?;
-    let model = sim::EnvModel::new(
-        &character,
-        clip,
-        cfg.sim.clone(),
-        cfg.episode.clone(),
-        &cfg.reward,
-    )?;
+    let model = cfg.env_spec().build_model()?;
     let model = evaluate::test_model(&model, cfg.train.test_episode_secs)?;
     let policy = policy::Policy::load(&ck_path)?;
     anyhow::ensure!(

@@ -83,19 +83,7 @@ pub fn check(config_path: Option<&Path>) -> Result<()> {
     let path = config_path.context("give a run.toml to check")?;
     let cfg = RunConfig::load(path)?;
     let ppo_cfg = cfg.ppo.resolve()?;
-    let character = crate::paths::load_character(
-        Some(&cfg.character.file),
-        cfg.character.controller.as_deref(),
-    )?;
-    let clip = motion::deepmimic::load_clip(&cfg.motion.file, &character)
-        .with_context(|| format!("loading the clip {}", cfg.motion.file.display()))?;
-    let model = sim::EnvModel::new(
-        &character,
-        clip,
-        cfg.sim.clone(),
-        cfg.episode.clone(),
-        &cfg.reward,
-    )?;
+    let model = cfg.env_spec().build_model()?;
     println!(
         "{}: ok — run {} in {}: {} on {} ({} obs, {} actions), {} envs, {} Hz physics, ppo preset {:?} {:?}/{:?}, {} samples per iteration",
         path.display(),
@@ -153,21 +141,9 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>) -> Result<()> {
     let ppo_cfg = cfg.ppo.resolve()?;
 
     // The environment.
-    let character = crate::paths::load_character(
-        Some(&cfg.character.file),
-        cfg.character.controller.as_deref(),
-    )?;
-    let clip = motion::deepmimic::load_clip(&cfg.motion.file, &character)
-        .with_context(|| format!("loading the clip {}", cfg.motion.file.display()))?;
-    let mut episode = cfg.episode.clone();
-    episode.time_limit_secs = cfg.train.episode_secs;
-    let model = Arc::new(sim::EnvModel::new(
-        &character,
-        clip,
-        cfg.sim.clone(),
-        episode,
-        &cfg.reward,
-    )?);
+    let mut spec = cfg.env_spec();
+    spec.episode.time_limit_secs = cfg.train.episode_secs;
+    let model = Arc::new(spec.build_model()?);
     let test_model = evaluate::test_model(&model, cfg.train.test_episode_secs)?;
     let threads = if cfg.train.threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
@@ -230,6 +206,10 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>) -> Result<()> {
         ("motion".to_string(), cfg.motion.file.display().to_string()),
         ("sim_hz".to_string(), cfg.sim.sim_hz.to_string()),
         ("control_hz".to_string(), cfg.sim.control_hz.to_string()),
+        (
+            "action_mode".to_string(),
+            format!("{:?}", cfg.sim.action_mode).to_lowercase(),
+        ),
         ("run".to_string(), cfg.name()),
     ]);
 
@@ -328,8 +308,16 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>) -> Result<()> {
         };
         let ends = (stats.falls + stats.time_limits + stats.successes + stats.invalid).max(1);
 
+        // The budget check at the loop's top will stop after this iteration: test it too, so
+        // that a run always ends with a fresh test of its final policy.
+        state.wall_secs = wall_before + session_start.elapsed().as_secs_f64();
+        let final_iteration = state.samples >= cfg.train.max_samples
+            || (cfg.train.max_minutes > 0.0 && state.wall_secs >= cfg.train.max_minutes * 60.0);
         let mut test_secs = 0.0;
-        if state.iteration == 1 || state.iteration % cfg.train.test_every_iters == 0 {
+        if state.iteration == 1
+            || state.iteration % cfg.train.test_every_iters == 0
+            || final_iteration
+        {
             let t0 = Instant::now();
             let report = test(
                 &agent,

@@ -73,6 +73,10 @@ fn smoke_run_writes_a_complete_run_folder() {
     // one metrics line each, with every metric.
     let m = metrics(&run);
     assert_eq!(m.len(), 2);
+    // smoke.toml tests every 5 iterations: iteration 1 is tested as the first, iteration 2 as
+    // the last of the run.
+    assert_eq!(m[0]["tested"], true);
+    assert_eq!(m[1]["tested"], true);
     for (i, line) in m.iter().enumerate() {
         assert_eq!(line["iteration"], i as u64 + 1);
         assert_eq!(line["samples"], 32 * (i as u64 + 2));

@@ -1,0 +1,13 @@
+//! The environment half of a deepmimic-rs run.toml, readable without libtorch.
+//!
+//! A run file has one section per crate: `[character]`, `[motion]`, `[sim]`, `[episode]`,
+//! `[reward]` (this crate and `sim`), plus `[train]` and `[ppo]` (the trainer's). The trainer
+//! parses the whole file; the viewer reads a run folder's `config.toml` through
+//! [`EnvSpec::load_run_file`] and builds the same [`sim::EnvModel`] the policy was trained in.
+
+pub mod error;
+pub mod paths;
+pub mod sections;
+
+pub use error::{Error, Result};
+pub use sections::{CharacterSection, EnvSpec, MotionSection};

@@ -1,0 +1,136 @@
+//! `[character]`, `[motion]` and the environment they make with `[sim]`, `[episode]` and
+//! `[reward]`.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::paths::{DEFAULT_CHARACTER, DEFAULT_MOTION, resolve_data};
+
+/// `[character]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CharacterSection {
+    /// Character file: our TOML, or DeepMimic's JSON with `controller`. Default: the
+    /// project's humanoid3d (data/characters/humanoid3d.toml).
+    pub file: PathBuf,
+    /// DeepMimic controller JSON (PD gains), only with a DeepMimic character file.
+    pub controller: Option<PathBuf>,
+}
+
+impl Default for CharacterSection {
+    fn default() -> Self {
+        Self {
+            file: PathBuf::from(DEFAULT_CHARACTER),
+            controller: None,
+        }
+    }
+}
+
+impl CharacterSection {
+    /// Loads the character.
+    pub fn load(&self) -> Result<motion::Character> {
+        motion::load_character_file(&self.file, self.controller.as_deref()).map_err(|source| {
+            Error::Motion {
+                what: "character",
+                path: self.file.clone(),
+                source,
+            }
+        })
+    }
+}
+
+/// `[motion]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MotionSection {
+    /// The reference clip (DeepMimic motion JSON). Default data/motions/humanoid3d_walk.txt.
+    pub file: PathBuf,
+}
+
+impl Default for MotionSection {
+    fn default() -> Self {
+        Self {
+            file: PathBuf::from(DEFAULT_MOTION),
+        }
+    }
+}
+
+impl MotionSection {
+    /// Loads the clip for `character`.
+    pub fn load(&self, character: &motion::Character) -> Result<motion::MotionClip> {
+        motion::deepmimic::load_clip(&self.file, character).map_err(|source| Error::Motion {
+            what: "motion clip",
+            path: self.file.clone(),
+            source,
+        })
+    }
+}
+
+/// Everything that defines the environment of a run. Sections other than these five (the
+/// trainer's `[train]` and `[ppo]`) are ignored here: the trainer checks them.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct EnvSpec {
+    /// `[character]`.
+    pub character: CharacterSection,
+    /// `[motion]`.
+    pub motion: MotionSection,
+    /// `[sim]` (sim::SimConfig).
+    pub sim: sim::SimConfig,
+    /// `[episode]` (sim::EpisodeConfig).
+    pub episode: sim::EpisodeConfig,
+    /// `[reward]` (sim::RewardConfig).
+    pub reward: sim::RewardConfig,
+}
+
+impl EnvSpec {
+    /// Reads the environment sections of a run file (a run.toml or a run folder's
+    /// config.toml) and makes its relative paths absolute (see [`EnvSpec::resolve_paths`]).
+    pub fn load_run_file(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        let mut spec: Self = toml::from_str(&text).map_err(|e| Error::Parse {
+            path: path.to_owned(),
+            msg: e.to_string(),
+        })?;
+        spec.resolve_paths(path.parent().unwrap_or(Path::new(".")));
+        Ok(spec)
+    }
+
+    /// Relative character and clip paths become relative to `dir` (the run file's folder)
+    /// when the file exists there, else relative to the repository root (the shipped data).
+    pub fn resolve_paths(&mut self, dir: &Path) {
+        let fix = |p: &mut PathBuf| {
+            if p.is_relative() {
+                let beside = dir.join(&*p);
+                *p = if beside.exists() {
+                    beside
+                } else {
+                    resolve_data(p)
+                };
+            }
+        };
+        fix(&mut self.character.file);
+        if let Some(c) = self.character.controller.as_mut() {
+            fix(c);
+        }
+        fix(&mut self.motion.file);
+    }
+
+    /// Loads the character and clip and builds the environment model.
+    pub fn build_model(&self) -> Result<sim::EnvModel> {
+        let character = self.character.load()?;
+        let clip = self.motion.load(&character)?;
+        Ok(sim::EnvModel::new(
+            &character,
+            clip,
+            self.sim.clone(),
+            self.episode.clone(),
+            &self.reward,
+        )?)
+    }
+}

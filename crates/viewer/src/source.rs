@@ -1,0 +1,206 @@
+//! What the viewer can open: a run folder (its latest checkpoint), a checkpoint file inside a
+//! run folder, or a plain clip with a character; and the run's learning curve.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::error::{Error, Result};
+
+/// A resolved thing to show.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Source {
+    /// A trained policy: the run folder's `config.toml` and a checkpoint.
+    Run {
+        /// The run folder.
+        run_dir: PathBuf,
+        /// The checkpoint file.
+        checkpoint: PathBuf,
+    },
+    /// Kinematic playback of a clip.
+    Clip {
+        /// The clip (DeepMimic motion JSON).
+        motion: PathBuf,
+        /// The character; `None` = the project's humanoid.
+        character: Option<PathBuf>,
+    },
+}
+
+impl Source {
+    /// A run folder, a checkpoint inside `<run>/checkpoints/`, or (for any other file) a
+    /// clip played on the default character.
+    pub fn from_path(path: &Path) -> Result<Self> {
+        if path.is_dir() {
+            let checkpoint = path.join("checkpoints/latest.safetensors");
+            if !path.join("config.toml").is_file() {
+                return Err(Error::Path {
+                    path: path.to_owned(),
+                    msg: "not a run folder: no config.toml (the trainer writes runs/<name>/ \
+                          with config.toml, metrics.jsonl and checkpoints/)"
+                        .into(),
+                });
+            }
+            if !checkpoint.is_file() {
+                return Err(Error::Path {
+                    path: path.to_owned(),
+                    msg: "no checkpoints/latest.safetensors yet in this run folder".into(),
+                });
+            }
+            return Ok(Self::Run {
+                run_dir: path.to_owned(),
+                checkpoint,
+            });
+        }
+        if !path.is_file() {
+            return Err(Error::Path {
+                path: path.to_owned(),
+                msg: "no such run folder, checkpoint or clip".into(),
+            });
+        }
+        if path.extension().is_some_and(|e| e == "safetensors") {
+            let run_dir = path
+                .parent()
+                .and_then(Path::parent)
+                .filter(|r| r.join("config.toml").is_file())
+                .ok_or_else(|| Error::Path {
+                    path: path.to_owned(),
+                    msg: "a checkpoint must sit in <run folder>/checkpoints/ beside the run's \
+                          config.toml"
+                        .into(),
+                })?;
+            return Ok(Self::Run {
+                run_dir: run_dir.to_owned(),
+                checkpoint: path.to_owned(),
+            });
+        }
+        Ok(Self::Clip {
+            motion: path.to_owned(),
+            character: None,
+        })
+    }
+
+    /// A short name for titles: the run folder's or clip's file name.
+    pub fn label(&self) -> String {
+        let name = |p: &Path| {
+            p.file_name().map_or_else(
+                || p.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            )
+        };
+        match self {
+            Self::Run {
+                run_dir,
+                checkpoint,
+            } => {
+                let ck = name(checkpoint);
+                let ck = ck.trim_end_matches(".safetensors");
+                format!("{} ({ck})", name(run_dir))
+            }
+            Self::Clip { motion, .. } => name(motion),
+        }
+    }
+}
+
+/// One line of a run's metrics.jsonl, the fields the learning curve needs.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+pub struct MetricsRow {
+    /// Iteration.
+    pub iteration: u64,
+    /// Samples so far.
+    pub samples: u64,
+    /// Wall-clock seconds so far.
+    pub wall_secs: f64,
+    /// Whether this iteration ran the test phase.
+    #[serde(default)]
+    pub tested: bool,
+    /// Normalized test return (latest test).
+    pub normalized_return: f64,
+    /// Mean training episode length (control steps).
+    pub episode_len_mean: f64,
+}
+
+/// The learning curve of a run folder: its metrics rows, and a message for the first line
+/// that could not be read (the rest are still used).
+pub fn read_metrics(run_dir: &Path) -> (Vec<MetricsRow>, Option<String>) {
+    let path = run_dir.join("metrics.jsonl");
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) => return (Vec::new(), Some(format!("{}: {e}", path.display()))),
+    };
+    let mut rows = Vec::new();
+    let mut problem = None;
+    for (i, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        match serde_json::from_str::<MetricsRow>(line) {
+            Ok(r) => rows.push(r),
+            Err(e) if problem.is_none() => {
+                problem = Some(format!("{}:{}: {e}", path.display(), i + 1));
+            }
+            Err(_) => {}
+        }
+    }
+    (rows, problem)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp_dir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("viewer-source-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(d.join("checkpoints")).unwrap_or_else(|e| panic!("{e}"));
+        d
+    }
+
+    #[test]
+    fn run_folders_checkpoints_and_clips() {
+        let d = temp_dir("kinds");
+        let err = Source::from_path(&d).unwrap_err().to_string();
+        assert!(err.contains("no config.toml"), "{err}");
+        std::fs::write(d.join("config.toml"), "").unwrap_or_else(|e| panic!("{e}"));
+        let err = Source::from_path(&d).unwrap_err().to_string();
+        assert!(err.contains("latest.safetensors"), "{err}");
+        let ck = d.join("checkpoints/latest.safetensors");
+        std::fs::write(&ck, b"x").unwrap_or_else(|e| panic!("{e}"));
+        let s = Source::from_path(&d).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(
+            s,
+            Source::Run {
+                run_dir: d.clone(),
+                checkpoint: ck.clone()
+            }
+        );
+        assert!(s.label().ends_with("(latest)"), "{}", s.label());
+        assert_eq!(Source::from_path(&ck).unwrap_or_else(|e| panic!("{e}")), s);
+        let clip = d.join("walk.txt");
+        std::fs::write(&clip, "{}").unwrap_or_else(|e| panic!("{e}"));
+        assert!(matches!(
+            Source::from_path(&clip).unwrap_or_else(|e| panic!("{e}")),
+            Source::Clip { .. }
+        ));
+        let err = Source::from_path(&d.join("nope")).unwrap_err().to_string();
+        assert!(err.contains("no such run folder"), "{err}");
+    }
+
+    #[test]
+    fn metrics_lines_parse_and_a_bad_line_is_named() {
+        let d = temp_dir("metrics");
+        std::fs::write(
+            d.join("metrics.jsonl"),
+            "{\"iteration\":1,\"samples\":8192,\"wall_secs\":7.5,\"tested\":true,\
+             \"normalized_return\":0.02,\"episode_len_mean\":17.0,\"other\":1}\n\
+             not json\n\
+             {\"iteration\":2,\"samples\":16384,\"wall_secs\":15.0,\
+             \"normalized_return\":0.02,\"episode_len_mean\":18.0}\n",
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let (rows, problem) = read_metrics(&d);
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[1].samples, 16384);
+        assert!(rows[0].tested && !rows[1].tested);
+        let p = problem.unwrap_or_default();
+        assert!(p.contains("metrics.jsonl:2"), "{p}");
+    }
+}

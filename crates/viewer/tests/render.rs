@@ -1,0 +1,185 @@
+//! Renders a known pose off screen (the GPU path the window and the headless figures use) and
+//! checks the image against the camera's own projection: the character's pixels lie where its
+//! bodies project, the offset ghost lies 1 m beside it, the ground fills the lower image and
+//! the sky the top. Expected colours come from the sRGB formula and the scene's constants.
+//!
+//! Needs a wgpu adapter: on a machine without a GPU, Mesa's lavapipe or llvmpipe
+//! (scripts/setup-viewer.sh installs them; CI runs it).
+#![allow(
+    clippy::unwrap_used,
+    reason = "test code: a failed unwrap is a failed test"
+)]
+
+use glam::Vec3;
+use motion::{Kinematics, Pose};
+use sim::CharState;
+use viewer::camera::{OrbitCamera, ViewPreset};
+use viewer::gpu::{Gpu, SKY_RGB, SceneFrame, ScenePipelines, SceneView};
+use viewer::scene::{self, CharacterStyle, GHOST_RGB};
+
+const W: u32 = 640;
+const H: u32 = 480;
+
+fn srgb_u8(linear: f32) -> f32 {
+    let c = if linear <= 0.003_130_8 {
+        12.92 * linear
+    } else {
+        1.055 * linear.powf(1.0 / 2.4) - 0.055
+    };
+    255.0 * c
+}
+
+fn standing() -> (motion::Character, CharState) {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../data/characters/humanoid3d.toml"
+    );
+    let c = motion::character_toml::load(std::path::Path::new(path)).unwrap();
+    let mut pose = Pose::rest(&c);
+    let mut kin = Kinematics::new(&c);
+    kin.compute(&c, &pose);
+    pose.root_pos_m.y -= kin.lowest_y(&c, 0..c.num_joints());
+    kin.compute(&c, &pose);
+    let mut s = CharState::new(&c);
+    s.copy_from_kinematics(&kin);
+    (c, s)
+}
+
+fn px(img: &image::RgbaImage, (x, y): (f32, f32)) -> [f32; 3] {
+    let p = img.get_pixel(x.round() as u32, y.round() as u32);
+    [f32::from(p[0]), f32::from(p[1]), f32::from(p[2])]
+}
+
+#[test]
+fn known_pose_lands_where_the_camera_projects_it() {
+    let gpu = Gpu::new().unwrap_or_else(|e| panic!("{e}"));
+    let (c, state) = standing();
+    let ghost_offset = Vec3::new(1.0, 0.0, 0.0);
+    let mut items = Vec::new();
+    scene::character_items(&c, &state, &CharacterStyle::default(), &mut items);
+    let ghost = CharacterStyle {
+        tint_rgb: Some(GHOST_RGB),
+        alpha: 0.35,
+        offset_m: ghost_offset,
+    };
+    scene::character_items(&c, &state, &ghost, &mut items);
+    let mut camera = OrbitCamera::preset(ViewPreset::Side, Vec3::new(0.5, 0.9, 0.0));
+    camera.pitch_rad = 0.1;
+    let frame = SceneFrame {
+        items,
+        view_proj: camera.view_projection(W as f32 / H as f32),
+        eye_m: camera.eye_m(),
+        clear_rgb: SKY_RGB,
+        ground: true,
+    };
+    let pipes = ScenePipelines::new(&gpu.device, 1);
+    let mut view = SceneView::new(&gpu.device, &pipes, [W, H]);
+    let mut encoder = gpu
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+    view.render(&gpu.device, &gpu.queue, &mut encoder, &pipes, &frame);
+    gpu.queue.submit([encoder.finish()]);
+    let img = gpu.read_rgba(view.color_texture(), [W, H]).unwrap();
+    if std::env::var_os("VIEWER_TEST_SAVE").is_some() {
+        img.save(std::env::temp_dir().join("viewer_known_pose.png"))
+            .unwrap();
+    }
+
+    let sky = SKY_RGB.map(srgb_u8);
+    let lum = |p: [f32; 3]| 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
+    let near =
+        |a: [f32; 3], b: [f32; 3], tol: f32| a.iter().zip(&b).all(|(x, y)| (x - y).abs() <= tol);
+
+    // Sky at the top centre: the clear colour, exactly as the sRGB formula gives it.
+    assert!(
+        near(px(&img, (W as f32 / 2.0, 2.0)), sky, 2.0),
+        "{:?} vs {sky:?}",
+        px(&img, (320.0, 2.0))
+    );
+
+    // The character: each torso body's centre (root, chest, neck) is a dark grey-blue pixel
+    // well below the sky's luminance.
+    for j in [0, 1, 2] {
+        let at = camera.project_px(state.body_pos_m[j], W, H).unwrap();
+        let p = px(&img, at);
+        assert!(lum(p) < lum(sky) - 40.0, "body {j} at {at:?}: {p:?}");
+        assert!(
+            p[2] > p[0],
+            "body {j}: the character's colour is bluish grey, got {p:?}"
+        );
+    }
+
+    // The ghost: translucent light blue over the sky, 1 m to the right: lighter than the
+    // character, darker in red than the sky, blue dominant.
+    let g = px(
+        &img,
+        camera
+            .project_px(state.body_pos_m[1] + ghost_offset, W, H)
+            .unwrap(),
+    );
+    let ch = px(&img, camera.project_px(state.body_pos_m[1], W, H).unwrap());
+    assert!(
+        g[0] < sky[0] - 8.0 && lum(g) > lum(ch) + 20.0 && g[2] > g[0] + 20.0,
+        "ghost {g:?}"
+    );
+    // Nothing drawn halfway between them at chest height, 0.5 m beside both (sky there).
+    let gap = px(
+        &img,
+        camera
+            .project_px(state.body_pos_m[1] + Vec3::new(0.5, 0.0, 0.0), W, H)
+            .unwrap(),
+    );
+    assert!(near(gap, sky, 12.0), "between character and ghost: {gap:?}");
+
+    // The ground: grey (channels within 25) and unlike the sky, 1 m in front of the feet.
+    let ground = px(
+        &img,
+        camera.project_px(Vec3::new(0.5, 0.0, 1.0), W, H).unwrap(),
+    );
+    assert!(!near(ground, sky, 10.0), "ground {ground:?}");
+    assert!(
+        (ground[0] - ground[2]).abs() < 25.0,
+        "ground is grey: {ground:?}"
+    );
+}
+
+#[test]
+fn headless_strip_through_egui_shows_the_clip_in_every_frame() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let Some(clip) = [
+        root.join("data/motions/humanoid3d_walk.txt"),
+        root.join("../shared/data/deepmimic/motions/humanoid3d_walk.txt"),
+    ]
+    .into_iter()
+    .find(|p| p.is_file()) else {
+        println!("SKIP headless_strip: no humanoid3d_walk.txt (run scripts/setup-data.sh)");
+        return;
+    };
+    let gpu = Gpu::new().unwrap_or_else(|e| panic!("{e}"));
+    let mut ui = viewer::gpu::headless::OffscreenUi::new(gpu);
+    let mut sessions = vec![viewer::Session::open(&clip, None).unwrap()];
+    let spec = viewer::figure::FigureSpec {
+        times_secs: vec![0.0, 0.5, 1.0],
+        size_px: [320, 240],
+        ..viewer::figure::FigureSpec::default()
+    };
+    let strip = viewer::figure::render_strip(&mut ui, &mut sessions, &spec).unwrap();
+    assert_eq!((strip.width(), strip.height()), (960, 240));
+    // In each snapshot the camera follows the root, so the character (dark against the sky)
+    // sits on the vertical centre line, around the root's height.
+    let sky = SKY_RGB.map(srgb_u8);
+    for k in 0..3u32 {
+        let x0 = k * 320;
+        let dark = (70..170)
+            .flat_map(|y| (140..180).map(move |x| (x0 + x, y)))
+            .filter(|&(x, y)| {
+                let p = strip.get_pixel(x, y);
+                f32::from(p[0]) < sky[0] - 40.0
+            })
+            .count();
+        assert!(
+            dark > 100,
+            "snapshot {k}: only {dark} character pixels near the centre"
+        );
+    }
+}

@@ -1,0 +1,115 @@
+//! UI checks with egui_kittest: the help panel lists every shortcut, the app opens a clip and
+//! shows its controls (snapshot), the controls act on the app, and bad input becomes a message
+//! in the window rather than a crash.
+#![allow(
+    clippy::unwrap_used,
+    reason = "test code: a failed unwrap is a failed test"
+)]
+
+use std::path::{Path, PathBuf};
+
+use egui_kittest::kittest::Queryable as _;
+use egui_kittest::{Harness, SnapshotOptions};
+use viewer::app::{SHORTCUTS, help_ui};
+use viewer::{Session, ViewerApp};
+
+fn snapshot_options() -> SnapshotOptions {
+    // lavapipe and llvmpipe differ in a handful of anti-aliased pixels.
+    SnapshotOptions::new().max_failed_pixels(200)
+}
+
+fn walk_clip(test: &str) -> Option<PathBuf> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let p = [
+        root.join("data/motions/humanoid3d_walk.txt"),
+        root.join("../shared/data/deepmimic/motions/humanoid3d_walk.txt"),
+    ]
+    .into_iter()
+    .find(|p| p.is_file());
+    if p.is_none() {
+        println!("SKIP {test}: no humanoid3d_walk.txt (run scripts/setup-data.sh)");
+    }
+    p
+}
+
+#[test]
+fn help_panel_lists_every_shortcut() {
+    let mut harness = Harness::builder()
+        .with_size(egui::vec2(460.0, 420.0))
+        .wgpu()
+        .build_ui(help_ui);
+    harness.run();
+    for (key, what) in SHORTCUTS {
+        harness.get_by_label(key);
+        harness.get_by_label(what);
+    }
+    harness.snapshot_options("help_panel", &snapshot_options());
+}
+
+fn app_harness(clip: &Path) -> Harness<'static, ViewerApp> {
+    let session = Session::open(clip, None).unwrap();
+    Harness::builder()
+        .with_size(egui::vec2(1280.0, 720.0))
+        .wgpu()
+        .build_eframe(move |cc| {
+            let mut app = ViewerApp::new(cc.wgpu_render_state.as_ref(), vec![session]);
+            app.playing = false;
+            app.show_stats = false;
+            app
+        })
+}
+
+#[test]
+fn app_shows_a_clip_and_its_controls() {
+    let Some(clip) = walk_clip("app_shows_a_clip_and_its_controls") else {
+        return;
+    };
+    let mut harness = app_harness(&clip);
+    harness.run();
+    harness.get_by_label("Play");
+    harness.get_by_label("Reset (random)");
+    harness.snapshot_options("app_clip_playback", &snapshot_options());
+
+    // One step while paused advances one control step (1/30 s).
+    harness.get_by_label("Step").click();
+    harness.run();
+    let t = harness.state().panes[0].session.time_secs;
+    assert!((t - 1.0 / 30.0).abs() < 1e-9, "{t}");
+    // Play starts the clock.
+    harness.get_by_label("Play").click();
+    harness.step();
+    assert!(harness.state().playing);
+}
+
+#[test]
+fn bad_input_is_a_message_not_a_crash() {
+    let Some(clip) = walk_clip("bad_input_is_a_message_not_a_crash") else {
+        return;
+    };
+    let mut harness = app_harness(&clip);
+    harness.run();
+    harness.state_mut().open(
+        Path::new("/nonexistent/run/checkpoints/latest.safetensors"),
+        0,
+    );
+    // A clip for another character: the walk clip on a one-joint character file.
+    let dir = std::env::temp_dir().join(format!("viewer-ui-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let broken = dir.join("broken.txt");
+    std::fs::write(&broken, "{\"Loop\": \"wrap\", \"Frames\": [[0.5, 1, 2]]}").unwrap();
+    harness.state_mut().open(&broken, 0);
+    harness.run();
+    let msgs = harness.state().messages.clone();
+    assert_eq!(msgs.len(), 2, "{msgs:?}");
+    assert!(msgs[0].contains("/nonexistent/run"), "{}", msgs[0]);
+    assert!(msgs[1].contains("broken.txt"), "{}", msgs[1]);
+    harness.get_by_label(msgs[0].as_str());
+    // The app still shows the clip it had.
+    assert_eq!(harness.state().panes.len(), 1);
+    assert!(
+        harness.state().panes[0]
+            .session
+            .clip_label()
+            .contains("walk")
+    );
+}
