@@ -151,8 +151,8 @@ pub struct Push {
     pub body: usize,
     /// Force (N, world frame).
     pub force_n: Vec3,
-    /// Time left (s).
-    pub remaining_secs: f64,
+    /// Physics steps left.
+    pub remaining_steps: u32,
 }
 
 impl ImitationEnv {
@@ -273,16 +273,12 @@ impl ImitationEnv {
             m.action_space.decode(action, &mut self.targets);
         }
         let mut fall_contact = false;
-        let physics_dt = 1.0 / m.sim.sim_hz;
         for _ in 0..m.substeps {
             self.world.apply_pd(&self.targets);
-            self.world.set_push(
-                self.push
-                    .filter(|p| p.remaining_secs > 0.5 * physics_dt)
-                    .map(|p| (p.body, p.force_n)),
-            );
+            let push = self.active_push();
+            self.world.set_push(push.map(|p| (p.body, p.force_n)));
             if let Some(p) = self.push.as_mut() {
-                p.remaining_secs -= physics_dt;
+                p.remaining_steps = p.remaining_steps.saturating_sub(1);
             }
             let t0 = Instant::now();
             self.world.step();
@@ -372,15 +368,14 @@ impl ImitationEnv {
         self.push = (body < self.model.character.num_joints()).then_some(Push {
             body,
             force_n,
-            remaining_secs: duration_secs,
+            // Whole physics steps: 0.1 s at 240 Hz is exactly 24.
+            remaining_steps: (duration_secs.max(0.0) * self.model.sim.sim_hz).round() as u32,
         });
     }
 
     /// The push in progress, if any.
     pub fn active_push(&self) -> Option<Push> {
-        // Half a physics step: the rounding left after whole steps is not a push.
-        let half_step = 0.5 / self.model.sim.sim_hz;
-        self.push.filter(|p| p.remaining_secs > half_step)
+        self.push.filter(|p| p.remaining_steps > 0)
     }
 
     /// Per body: whether it touched the ground in the last physics step.

@@ -306,7 +306,7 @@ impl ViewerApp {
         if pressed(Key::P)
             && let Some(p) = self.panes.first()
         {
-            let right = view::ghost_offset_m(&p.camera, Ghost::Offset).normalize_or_zero();
+            let right = p.camera.right_horizontal();
             self.push_now(right);
         }
         if pressed(Key::G) {
@@ -594,8 +594,8 @@ impl ViewerApp {
         ui.add_enabled_ui(has_policy, |ui| {
             ui.horizontal(|ui| {
                 let cam = self.panes.first().map(|p| p.camera).unwrap_or_default();
-                let right = view::ghost_offset_m(&cam, Ghost::Offset).normalize_or_zero();
-                let toward = Vec3::new(cam.yaw_rad.sin(), 0.0, cam.yaw_rad.cos());
+                let right = cam.right_horizontal();
+                let toward = cam.toward_eye_horizontal();
                 for (label, dir) in [
                     ("right", right),
                     ("left", -right),
@@ -696,7 +696,7 @@ impl ViewerApp {
         }
         let mut extra = Vec::new();
         let cam = self.panes[k].camera;
-        let right = view::ghost_offset_m(&cam, Ghost::Offset).normalize_or_zero();
+        let right = cam.right_horizontal();
         let drag_force = |d: &DragPush| {
             let v = d.now - d.start;
             let dir = right * v.x - Vec3::Y * v.y;

@@ -67,6 +67,19 @@ impl OrbitCamera {
         self.target_m + self.distance_m * Vec3::new(sy * cp, sp, cy * cp)
     }
 
+    /// The image's right direction projected on the ground (unit): forward × up with
+    /// forward = −(eye direction).
+    pub fn right_horizontal(&self) -> Vec3 {
+        let (s, c) = self.yaw_rad.sin_cos();
+        Vec3::new(c, 0.0, -s)
+    }
+
+    /// The horizontal direction from the target towards the eye (unit).
+    pub fn toward_eye_horizontal(&self) -> Vec3 {
+        let (s, c) = self.yaw_rad.sin_cos();
+        Vec3::new(s, 0.0, c)
+    }
+
     /// World → camera.
     pub fn view(&self) -> Mat4 {
         glam::camera::rh::view::look_at_mat4(self.eye_m(), self.target_m, Vec3::Y)

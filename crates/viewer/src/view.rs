@@ -48,11 +48,7 @@ impl Default for ViewOptions {
 /// The ghost's offset for `camera`: along its horizontal right vector.
 pub fn ghost_offset_m(camera: &OrbitCamera, ghost: Ghost) -> Vec3 {
     match ghost {
-        Ghost::Offset => {
-            let (s, c) = camera.yaw_rad.sin_cos();
-            // Eye direction (sin yaw, ·, cos yaw); right = forward × up with forward = −eye.
-            Vec3::new(c, 0.0, -s) * GHOST_OFFSET_M
-        }
+        Ghost::Offset => camera.right_horizontal() * GHOST_OFFSET_M,
         Ghost::Off | Ghost::Overlay => Vec3::ZERO,
     }
 }
