@@ -4,9 +4,11 @@
 //! choice for this 2-core machine, started from ../shared/docs/learning-notes.md §6 and
 //! checked value by value in A/B runs (docs/RESULTS.md): KL target 0.01 against 0.05 (no
 //! difference over 15 min; kept), action std 0.05 against 0.025 (0.025 slower; kept 0.05),
-//! γ 0.95 against 0.99 (0.99 slower over the first 7 min; kept 0.95). The largest gains so far
-//! came from outside PPO and live in the run configuration (`data/runs/walk.toml`): residual
-//! PD targets and 120 Hz physics.
+//! γ 0.95 against 0.99 (0.99 slower over the first 7 min; kept 0.95), networks [256, 256]
+//! with 2 passes against [512, 256] with 3 (the only one of four probes to reach 75% of the
+//! simulation benchmark's samples/s, and the hour-long walk reached NR 0.5 at 25 instead of
+//! 33 minutes with it). The largest gains came from outside PPO and live in the run
+//! configuration (`data/runs/walk.toml`): residual PD targets and 120 Hz physics.
 
 use serde::{Deserialize, Serialize};
 
@@ -20,6 +22,16 @@ pub enum Preset {
     Paper,
     /// Our tuned settings (default).
     Fast,
+}
+
+impl std::fmt::Display for Preset {
+    /// The name as written in run.toml (`paper`, `fast`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Paper => "paper",
+            Self::Fast => "fast",
+        })
+    }
 }
 
 /// The optimiser.
@@ -219,8 +231,8 @@ impl Resolved {
             Preset::Fast => Self {
                 preset,
                 device: "cpu".into(),
-                actor_hidden: vec![512, 256],
-                critic_hidden: vec![512, 256],
+                actor_hidden: vec![256, 256],
+                critic_hidden: vec![256, 256],
                 optimizer: OptimizerKind::Adam,
                 actor_lr: 1e-4,
                 critic_lr: 5e-4,
@@ -233,7 +245,7 @@ impl Resolved {
                 clip: 0.2,
                 adv_clip: 4.0,
                 steps_per_env: 128,
-                passes: 3,
+                passes: 2,
                 minibatch: 1024,
                 action_std: 0.05,
                 learn_std: false,

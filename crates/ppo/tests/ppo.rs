@@ -261,3 +261,33 @@ fn saved_state_resumes_exactly() {
     assert_eq!((ma, va), (mb, vb));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn cuda_device_is_used_when_present_and_refused_clearly_otherwise() {
+    assert_eq!(ppo::agent::device("cpu").unwrap(), tch::Device::Cpu);
+    match ppo::agent::device("cuda") {
+        Ok(d) => {
+            assert!(
+                tch::Cuda::is_available(),
+                "cuda accepted without a CUDA device"
+            );
+            assert_eq!(d, tch::Device::Cuda(0));
+            // The tensors really live there.
+            let t = Tensor::from_slice(&[1.0f32, 2.0]).to_device(d);
+            assert_eq!(t.device(), d);
+        }
+        Err(e) => {
+            assert!(
+                !tch::Cuda::is_available(),
+                "cuda refused although present: {e}"
+            );
+            let msg = e.to_string();
+            assert!(
+                msg.contains("ppo.device") && msg.contains("no CUDA device"),
+                "{msg}"
+            );
+        }
+    }
+    let e = ppo::agent::device("tpu").unwrap_err().to_string();
+    assert!(e.contains("ppo.device") && e.contains("tpu"), "{e}");
+}

@@ -3,7 +3,7 @@
 //! printed one line per configuration:
 //!
 //! ```text
-//! sim-throughput hz=<H> threads=<T> samples_per_s=<N> us_per_physics_step=<U>
+//! sim-throughput hz=<H> mode=<M> threads=<T> samples_per_s=<N> us_per_physics_step=<U>
 //! sim-physics hz=<H> us_per_physics_step=<U> samples_per_s_bound=<N>
 //! sim-overhead hz=<H> env_over_bare_percent=<P>
 //! sim-rate hz=<H> tracking_err_rad=<E> samples_per_s=<N>
@@ -12,7 +12,9 @@
 //! - `sim-throughput`: 16 walk environments with uniformly random actions (normalised units in
 //!   [−1, 1]) stepped by a VecEnv on T rayon threads; a sample is one 30 Hz control step;
 //!   `us_per_physics_step` is the CPU time per physics step (T · wall time / physics steps),
-//!   everything included (PD, state, reward, termination, resets).
+//!   everything included (PD, state, reward, termination, resets). `mode` is the action mode
+//!   (`absolute` PD targets, or `residual` offsets from the reference pose as in the shipped
+//!   run files).
 //! - `sim-physics`: the bare `world.step()` of the same character from the same states, on
 //!   one thread; `samples_per_s_bound` is what the physics alone would allow.
 //! - `sim-overhead`: the environment's own work on top of the bare step (1 thread).
@@ -30,7 +32,9 @@ use std::time::Instant;
 use motion::Kinematics;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
-use sim::{EnvModel, EpisodeConfig, RewardConfig, RootMode, SimConfig, SimWorld, VecEnv};
+use sim::{
+    ActionMode, EnvModel, EpisodeConfig, RewardConfig, RootMode, SimConfig, SimWorld, VecEnv,
+};
 
 const NUM_ENVS: usize = 16;
 
@@ -225,9 +229,10 @@ fn main() {
         println!("sim-throughput: SKIP: no walk clip (run scripts/setup-data.sh)");
         return;
     };
-    let model_at = |hz: f64| {
+    let model_with = |hz: f64, action_mode: ActionMode| {
         let sim = SimConfig {
             sim_hz: hz,
+            action_mode,
             ..SimConfig::default()
         };
         Arc::new(
@@ -241,17 +246,26 @@ fn main() {
             .unwrap(),
         )
     };
+    let model_at = |hz: f64| model_with(hz, ActionMode::Absolute);
     if std::env::var_os("SIM_BENCH_VARIANTS").is_some() {
         variants(&character, &clip);
         return;
     }
-    let default_hz = SimConfig::default().sim_hz;
-    let mut rates = vec![600.0];
-    if default_hz != 600.0 {
-        rates.push(default_hz);
+    // The original's 600 Hz, SimConfig's default, and the shipped run files' environment
+    // (data/runs/walk.toml: 120 Hz, residual targets): the trainer's throughput target is a
+    // share of that last line's 2-thread figure.
+    let default = SimConfig::default();
+    let mut configs = vec![(600.0, ActionMode::Absolute)];
+    if default.sim_hz != 600.0 {
+        configs.push((default.sim_hz, default.action_mode));
     }
-    for &hz in &rates {
-        let model = model_at(hz);
+    configs.push((120.0, ActionMode::Residual));
+    for &(hz, mode) in &configs {
+        let model = model_with(hz, mode);
+        let mode = match mode {
+            ActionMode::Absolute => "absolute",
+            ActionMode::Residual => "residual",
+        };
         let substeps = model.substeps() as f64;
         let mut one_thread = 0.0;
         let mut physics_share = 1.0;
@@ -262,7 +276,7 @@ fn main() {
                 physics_share = share;
             }
             println!(
-                "sim-throughput hz={hz} threads={threads} samples_per_s={sps:.1} us_per_physics_step={us:.1}"
+                "sim-throughput hz={hz} mode={mode} threads={threads} samples_per_s={sps:.1} us_per_physics_step={us:.1}"
             );
             println!(
                 "  (mean episode length {ep_len:.1} samples; 2/1-thread ratio so far {:.2})",

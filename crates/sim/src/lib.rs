@@ -37,7 +37,7 @@ pub use reward::{RewardModel, RewardTerms};
 pub use state::CharState;
 pub use termination::Done;
 pub use vec_env::VecEnv;
-pub use world::{RootMode, SimWorld};
+pub use world::{GRAVITY_M_PER_S2, RootMode, SimWorld};
 
 #[cfg(test)]
 mod test_support {

@@ -465,7 +465,13 @@ impl SimWorld {
     }
 
     /// Reads the character's state into `out` (sized by [`CharState::new`]).
+    ///
+    /// Velocities come from the multibody's generalized velocities through each link's body
+    /// Jacobian (`[v_com; ω] = J·q̇`), so they belong to the same instant as the positions:
+    /// rapier copies link velocities into the rigid bodies only at the start of the next step,
+    /// and reading `RigidBody::linvel` after a step would lag the positions by one physics step.
     pub fn read_state(&self, out: &mut CharState) {
+        let mb = self.world.multibody_joints.get_multibody(self.multibody);
         for (j, slot) in self.slots.iter().enumerate() {
             let Some(rb) = self.world.bodies.get(slot.body) else {
                 continue;
@@ -473,12 +479,20 @@ impl SimWorld {
             let p = rb.position();
             let joint_pos = p.transform_point(slot.joint_local_m);
             let body_pos = p.transform_point(slot.body_local_m);
+            let (com_vel, ang_vel) = match mb.filter(|_| rb.is_dynamic()) {
+                Some(mb) if slot.link_id < mb.num_links() => {
+                    let v = mb.body_jacobian(slot.link_id) * mb.generalized_velocity();
+                    (Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5]))
+                }
+                _ => (rb.linvel(), rb.angvel()),
+            };
+            let com = p.transform_point(rb.local_center_of_mass());
             out.joint_pos_m[j] = joint_pos;
-            out.joint_lin_vel_m_per_s[j] = rb.velocity_at_point(joint_pos);
+            out.joint_lin_vel_m_per_s[j] = com_vel + ang_vel.cross(joint_pos - com);
             out.body_pos_m[j] = body_pos;
             out.body_rot[j] = p.rotation;
-            out.body_lin_vel_m_per_s[j] = rb.velocity_at_point(body_pos);
-            out.body_ang_vel_rad_per_s[j] = rb.angvel();
+            out.body_lin_vel_m_per_s[j] = com_vel + ang_vel.cross(body_pos - com);
+            out.body_ang_vel_rad_per_s[j] = ang_vel;
         }
     }
 

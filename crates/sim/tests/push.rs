@@ -2,11 +2,7 @@
 //! momentum by F·T (Newton's second law; internal PD forces cancel), so in the air, where
 //! only gravity (along −y) acts besides the push, the centre-of-mass velocity along the push
 //! grows by F·T / M.
-//!
-//! Measured while writing this test: the velocities `SimWorld::read_state` reports lag the
-//! positions by one physics step (rapier refreshes a multibody link's rigid-body velocity
-//! at the start of the next step); free fall shows the same lag (−g·(t − dt)). So the full
-//! F·T shows one control step after the push has ended.
+//! (That the reported velocities belong to the positions' instant: tests/state_velocity.rs.)
 #![allow(clippy::unwrap_used, reason = "test code")]
 
 mod common;
@@ -58,17 +54,11 @@ fn push_changes_momentum_by_force_times_duration() {
     }
     assert!(env.active_push().is_none(), "the push lasts 0.1 s");
     let expected = 45.0 / mass_kg;
-    // One physics step (1/24 of the push at 240 Hz) is still to show: see the module note.
-    let vz_lagged = env.state().com_vel_m_per_s(&c).z;
-    assert!(
-        (vz_lagged - expected * 23.0 / 24.0).abs() < 0.005 * expected,
-        "{vz_lagged} m/s right after the push"
-    );
-    env.step(&action, &mut obs);
     let vz = env.state().com_vel_m_per_s(&c).z;
     assert!(
         (vz - expected).abs() < 0.005 * expected,
-        "COM velocity {vz} m/s, expected {expected} m/s (45 N·s over {mass_kg} kg)"
+        "COM velocity {vz} m/s right after the push, expected {expected} m/s \
+         (45 N·s over {mass_kg} kg)"
     );
     // After the push nothing else acts along z.
     env.step(&action, &mut obs);

@@ -85,7 +85,7 @@ pub fn check(config_path: Option<&Path>) -> Result<()> {
     let ppo_cfg = cfg.ppo.resolve()?;
     let model = cfg.env_spec().build_model()?;
     println!(
-        "{}: ok — run {} in {}: {} on {} ({} obs, {} actions), {} envs, {} Hz physics, ppo preset {:?} {:?}/{:?}, {} samples per iteration",
+        "{}: ok — run {} in {}: {} on {} ({} obs, {} actions), {} envs, {} Hz physics, ppo preset {} {:?}/{:?}, {} samples per iteration",
         path.display(),
         cfg.name(),
         cfg.train.runs_dir.display(),
@@ -229,7 +229,7 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>) -> Result<()> {
     );
     bar.set_position(state.samples);
     println!(
-        "trainer: {} run {} ({} envs, {} threads, {} Hz physics, ppo preset {:?}){}",
+        "trainer: {} run {} ({} envs, {} threads, {} Hz physics, ppo preset {}){}",
         if resumed { "resuming" } else { "starting" },
         dir.root.display(),
         cfg.train.num_envs,

@@ -9,6 +9,7 @@ use glam::Vec3;
 use rand::Rng as _;
 
 use crate::camera::{OrbitCamera, ViewPreset};
+use crate::drag_push;
 use crate::file_browser::FileBrowser;
 use crate::gpu::{SceneCallback, ViewerGpu};
 use crate::plots;
@@ -73,6 +74,8 @@ pub struct Pane {
     pub session: Session,
     /// Its camera.
     pub camera: OrbitCamera,
+    /// Where the view was drawn in the last frame (points); `None` before the first frame.
+    pub view_rect: Option<egui::Rect>,
     view_id: u64,
     down_secs: f64,
 }
@@ -83,6 +86,7 @@ impl Pane {
         Self {
             session,
             camera: OrbitCamera::preset(ViewPreset::Side, target),
+            view_rect: None,
             view_id,
             down_secs: 0.0,
         }
@@ -270,6 +274,13 @@ impl ViewerApp {
             self.accumulator_secs = 0.0;
         }
         f64::from(n) * dt
+    }
+
+    /// Where body `body` of pane `k` appeared in the last frame (points), for scripted input.
+    pub fn body_screen_pos(&self, k: usize, body: usize, pixels_per_point: f32) -> Option<Pos2> {
+        let pane = self.panes.get(k)?;
+        let at = *pane.session.state().body_pos_m.get(body)?;
+        project_to_rect(&pane.camera, at, pane.view_rect?, pixels_per_point)
     }
 
     fn push_now(&mut self, direction: Vec3) {
@@ -668,24 +679,21 @@ impl ViewerApp {
         }
         let root = pane.session.root_m();
         pane.camera.follow_root(root);
+        pane.view_rect = Some(rect);
         // Right-drag pushes: pick the body nearest the press, then push along the drag.
-        let to_px = |cam: &OrbitCamera, p: Vec3| {
-            cam.project_px(p, size_px[0], size_px[1])
-                .map(|(x, y)| rect.min + Vec2::new(x / ppp, y / ppp))
-        };
+        // The drag starts where the button went down, not where egui first saw it move.
         if response.drag_started_by(PointerButton::Secondary)
-            && let Some(press) = response.interact_pointer_pos()
+            && let Some(press) = ui
+                .input(|i| i.pointer.press_origin())
+                .or_else(|| response.interact_pointer_pos())
         {
-            let state = pane.session.state();
-            let nearest = state
+            let projected = pane
+                .session
+                .state()
                 .body_pos_m
                 .iter()
-                .enumerate()
-                .filter_map(|(j, p)| to_px(&pane.camera, *p).map(|q| (j, q.distance(press))))
-                .min_by(|a, b| a.1.total_cmp(&b.1));
-            if let Some((body, dist)) = nearest
-                && dist < 60.0
-            {
+                .map(|p| project_to_rect(&pane.camera, *p, rect, ppp));
+            if let Some(body) = drag_push::pick_body(projected, press) {
                 self.drag = Some(DragPush {
                     pane: k,
                     body,
@@ -697,12 +705,8 @@ impl ViewerApp {
         let mut extra = Vec::new();
         let cam = self.panes[k].camera;
         let right = cam.right_horizontal();
-        let drag_force = |d: &DragPush| {
-            let v = d.now - d.start;
-            let dir = right * v.x - Vec3::Y * v.y;
-            // 100 px of drag = the configured force.
-            dir.normalize_or_zero() * self.push.force_n * (v.length() / 100.0).clamp(0.1, 5.0)
-        };
+        let drag_force =
+            |d: &DragPush| drag_push::drag_force(d.start, d.now, right, self.push.force_n);
         if let Some(d) = self.drag.as_mut().filter(|d| d.pane == k)
             && let Some(p) = response.interact_pointer_pos()
         {
@@ -746,6 +750,20 @@ impl ViewerApp {
             Color32::from_gray(20),
         );
     }
+}
+
+/// Where `world_m` appears in a view drawn in `rect` (points) by `camera`.
+fn project_to_rect(
+    camera: &OrbitCamera,
+    world_m: Vec3,
+    rect: egui::Rect,
+    ppp: f32,
+) -> Option<Pos2> {
+    let w_px = (rect.width() * ppp).round().max(1.0) as u32;
+    let h_px = (rect.height() * ppp).round().max(1.0) as u32;
+    camera
+        .project_px(world_m, w_px, h_px)
+        .map(|(x, y)| rect.min + Vec2::new(x / ppp, y / ppp))
 }
 
 /// The help panel's contents.

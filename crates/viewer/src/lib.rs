@@ -7,6 +7,7 @@
 
 pub mod app;
 pub mod camera;
+pub mod drag_push;
 pub mod error;
 pub mod figure;
 pub mod file_browser;

@@ -34,7 +34,7 @@ enum GhostArg {
         Live:      viewer runs/walk                       (latest checkpoint)\n\
         \x20          viewer runs/walk/checkpoints/best.safetensors\n\
         \x20          viewer --motion data/motions/humanoid3d_walk.txt   (clip playback)\n\
-        \x20          viewer --compare runs/walk runs/walk_heavy\n\
+        \x20          viewer --compare runs/walk runs/walk_paper\n\
         Headless:  viewer --headless runs/walk --out strip.png --every 0.5 --count 6\n\
         \x20          viewer --headless --compare runs/a runs/b --view front --out cmp.png\n\
         \x20          viewer --headless runs/walk --frames-dir frames/ --every 0.0333 --count 150\n\n\

@@ -1,13 +1,16 @@
 //! UI checks with egui_kittest: the help panel lists every shortcut, the app opens a clip and
-//! shows its controls (snapshot), the controls act on the app, and bad input becomes a message
-//! in the window rather than a crash.
+//! shows its controls (snapshot), the controls act on the app, a right-drag on a body pushes
+//! it, and bad input becomes a message in the window rather than a crash.
 #![allow(
     clippy::unwrap_used,
     reason = "test code: a failed unwrap is a failed test"
 )]
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
+use egui::{Event, Modifiers, PointerButton, Vec2};
 use egui_kittest::kittest::Queryable as _;
 use egui_kittest::{Harness, SnapshotOptions};
 use viewer::app::{SHORTCUTS, help_ui};
@@ -46,8 +49,8 @@ fn help_panel_lists_every_shortcut() {
     harness.snapshot_options("help_panel", &snapshot_options());
 }
 
-fn app_harness(clip: &Path) -> Harness<'static, ViewerApp> {
-    let session = Session::open(clip, None).unwrap();
+fn app_harness(path: &Path) -> Harness<'static, ViewerApp> {
+    let session = Session::open(path, None).unwrap();
     Harness::builder()
         .with_size(egui::vec2(1280.0, 720.0))
         .wgpu()
@@ -112,4 +115,44 @@ fn bad_input_is_a_message_not_a_crash() {
             .clip_label()
             .contains("walk")
     );
+}
+
+#[test]
+fn right_drag_on_a_body_pushes_it_along_the_drag() {
+    const CHEST: usize = 1;
+    let run = common::standing_run("ui-drag");
+    let mut harness = app_harness(&run);
+    harness.run();
+    let ppp = harness.ctx.pixels_per_point();
+    let press = harness.state().body_screen_pos(0, CHEST, ppp).unwrap();
+    let button = |pos, pressed| Event::PointerButton {
+        pos,
+        button: PointerButton::Secondary,
+        pressed,
+        modifiers: Modifiers::NONE,
+    };
+    harness.hover_at(press);
+    harness.run();
+    harness.event(button(press, true));
+    harness.run();
+    // 100 points to the right in ten moves, then release.
+    for k in 1..=10 {
+        harness.hover_at(press + Vec2::new(10.0 * k as f32, 0.0));
+        harness.run();
+    }
+    assert_eq!(
+        harness.state().panes[0].session.pushes.given,
+        0,
+        "pushes on release"
+    );
+    harness.event(button(press + Vec2::new(100.0, 0.0), false));
+    harness.run();
+    let app = harness.state();
+    let s = &app.panes[0].session;
+    assert_eq!(s.pushes.given, 1);
+    // drag_push::drag_force: 100 points = the configured force, along the camera's right.
+    let expected = app.panes[0].camera.right_horizontal() * app.push.force_n;
+    let (body, force) = s.active_push().unwrap();
+    assert_eq!(body, CHEST);
+    assert!(force.distance(expected) < 1e-3, "{force} vs {expected}");
 }
