@@ -662,10 +662,7 @@ impl ViewerApp {
         let id = ui.make_persistent_id(("view", k));
         let response = ui.interact(rect, id, egui::Sense::click_and_drag());
         let ppp = ui.ctx().pixels_per_point();
-        let size_px = [
-            (rect.width() * ppp).round().max(1.0) as u32,
-            (rect.height() * ppp).round().max(1.0) as u32,
-        ];
+        let size_px = rect_size_px(rect, ppp);
         let pane = &mut self.panes[k];
         if response.dragged_by(PointerButton::Primary) {
             let d = response.drag_delta();
@@ -752,6 +749,15 @@ impl ViewerApp {
     }
 }
 
+/// The pixel size of a view drawn in `rect` (points): what its render target and its
+/// projection both use.
+fn rect_size_px(rect: egui::Rect, ppp: f32) -> [u32; 2] {
+    [
+        (rect.width() * ppp).round().max(1.0) as u32,
+        (rect.height() * ppp).round().max(1.0) as u32,
+    ]
+}
+
 /// Where `world_m` appears in a view drawn in `rect` (points) by `camera`.
 fn project_to_rect(
     camera: &OrbitCamera,
@@ -759,8 +765,7 @@ fn project_to_rect(
     rect: egui::Rect,
     ppp: f32,
 ) -> Option<Pos2> {
-    let w_px = (rect.width() * ppp).round().max(1.0) as u32;
-    let h_px = (rect.height() * ppp).round().max(1.0) as u32;
+    let [w_px, h_px] = rect_size_px(rect, ppp);
     camera
         .project_px(world_m, w_px, h_px)
         .map(|(x, y)| rect.min + Vec2::new(x / ppp, y / ppp))

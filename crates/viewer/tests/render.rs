@@ -10,8 +10,10 @@
     reason = "test code: a failed unwrap is a failed test"
 )]
 
+mod common;
+
 use glam::Vec3;
-use motion::{Kinematics, Pose};
+use motion::Kinematics;
 use sim::CharState;
 use viewer::camera::{OrbitCamera, ViewPreset};
 use viewer::gpu::{Gpu, SKY_RGB, SceneFrame, ScenePipelines, SceneView};
@@ -30,15 +32,8 @@ fn srgb_u8(linear: f32) -> f32 {
 }
 
 fn standing() -> (motion::Character, CharState) {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../data/characters/humanoid3d.toml"
-    );
-    let c = motion::character_toml::load(std::path::Path::new(path)).unwrap();
-    let mut pose = Pose::rest(&c);
+    let (c, pose) = common::standing_pose();
     let mut kin = Kinematics::new(&c);
-    kin.compute(&c, &pose);
-    pose.root_pos_m.y -= kin.lowest_y(&c, 0..c.num_joints());
     kin.compute(&c, &pose);
     let mut s = CharState::new(&c);
     s.copy_from_kinematics(&kin);

@@ -9,7 +9,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use motion::{Kinematics, LoopMode, MotionClip, Pose};
+use motion::{Character, Kinematics, LoopMode, MotionClip, Pose};
 use policy::{Checkpoint, Linear, Mlp};
 
 /// The repository's humanoid.
@@ -25,14 +25,20 @@ pub fn temp_dir(test: &str) -> PathBuf {
     dir
 }
 
-/// Writes the standing run folder under a temporary folder and returns it.
-pub fn standing_run(test: &str) -> PathBuf {
-    let dir = temp_dir(test);
+/// The repository's humanoid and its rest pose with the lowest point on the ground.
+pub fn standing_pose() -> (Character, Pose) {
     let c = motion::character_toml::load(&character_path()).unwrap();
     let mut pose = Pose::rest(&c);
     let mut kin = Kinematics::new(&c);
     kin.compute(&c, &pose);
     pose.root_pos_m.y -= kin.lowest_y(&c, 0..c.num_joints());
+    (c, pose)
+}
+
+/// Writes the standing run folder under a temporary folder and returns it.
+pub fn standing_run(test: &str) -> PathBuf {
+    let dir = temp_dir(test);
+    let (_, pose) = standing_pose();
     let clip = MotionClip::new(
         "standing",
         LoopMode::Wrap,
