@@ -74,8 +74,10 @@ fn every_extracted_clip_parses_and_samples() {
         );
         return;
     }
-    // scripts/setup-data.sh extracts the 15 humanoid clips of the pybullet 3.2.7 wheel.
-    assert_eq!(clips.len(), 15);
+    // scripts/setup-data.sh extracts the 15 humanoid clips of the pybullet 3.2.7 wheel, and
+    // the study's jump-hop clip is committed beside them (data/motions/README.md).
+    assert_eq!(clips.len(), 16, "{clips:?}");
+    assert!(clips.iter().any(|p| p.ends_with("jump_hop.txt")));
     let c = humanoid();
     for path in &clips {
         sample_everywhere(path, &c);

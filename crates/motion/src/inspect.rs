@@ -203,6 +203,8 @@ pub struct ClipReport {
     pub penetration_m: f32,
     /// The fastest joints: (name, peak angular speed rad/s), fastest first.
     pub joint_speeds: Vec<(String, f32)>,
+    /// Time off the ground and peak root height over one cycle ([`crate::airborne`]).
+    pub flight: crate::airborne::Flight,
 }
 
 /// Inspects a clip.
@@ -233,6 +235,7 @@ pub fn inspect(character: &Character, clip: &MotionClip) -> Result<ClipReport> {
         feet,
         penetration_m,
         joint_speeds: speeds,
+        flight: crate::airborne::clip_flight(character, clip)?,
     })
 }
 
@@ -327,6 +330,14 @@ impl fmt::Display for ClipReport {
         }
         writeln!(f, "feet")?;
         fmt_feet(f, &self.feet, self.penetration_m)?;
+        writeln!(
+            f,
+            "flight        airborne {:.3} s per cycle ({:.0}% of it, no body within {:.0} mm of the ground), root peaks {:.3} m above standing",
+            self.flight.airborne_secs_per_cycle,
+            100.0 * self.flight.airborne_fraction,
+            1000.0 * crate::airborne::AIRBORNE_CLEARANCE_M,
+            self.flight.peak_root_height_m
+        )?;
         writeln!(f, "fastest joints (peak angular speed)")?;
         for (name, s) in self.joint_speeds.iter().take(5) {
             writeln!(f, "  {name:<14} {s:.2} rad/s")?;

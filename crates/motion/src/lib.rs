@@ -17,6 +17,7 @@
 //! Metres, kilograms, seconds, radians. y is up, characters face +x, +z is their right.
 //! Quaternions are glam's; DeepMimic's w-first order is converted only in [`deepmimic`].
 
+pub mod airborne;
 pub mod bvh;
 pub mod character;
 pub mod character_toml;

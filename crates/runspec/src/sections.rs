@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::paths::{DEFAULT_CHARACTER, DEFAULT_MOTION, resolve_data};
+use crate::paths::{DEFAULT_CHARACTER, DEFAULT_MOTION, portable, resolve_data};
 
 /// `[character]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -119,6 +119,16 @@ impl EnvSpec {
             fix(c);
         }
         fix(&mut self.motion.file);
+    }
+
+    /// The inverse of [`EnvSpec::resolve_paths`] for a run folder: the character, controller
+    /// and clip paths as [`portable`] writes them into `run_dir`'s config.toml.
+    pub fn make_portable(&mut self, run_dir: &Path) {
+        self.character.file = portable(&self.character.file, run_dir);
+        if let Some(c) = self.character.controller.as_mut() {
+            *c = portable(c, run_dir);
+        }
+        self.motion.file = portable(&self.motion.file, run_dir);
     }
 
     /// Loads the character and clip and builds the environment model.

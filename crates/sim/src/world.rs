@@ -5,8 +5,9 @@
 //! Model (see ../shared/docs/rapier-notes.md for the measurements behind each choice):
 //! - the character is one reduced-coordinate multibody: a free root, spherical and revolute
 //!   joints; a fixed joint becomes an extra collider on its parent's link;
-//! - each rigid body's frame is its joint frame; its collider sits at the body offset and
-//!   carries the body's mass (inertia from the shape);
+//! - each rigid body's frame is its joint frame (the root's: its centre of mass, see
+//!   `root_link_com_m`); its collider sits at the body offset and carries the body's mass
+//!   (inertia from the shape);
 //! - revolute joints turn about local z with hard limits; spherical joints have none;
 //! - friction pairs multiply (0.9 × 0.9 = 0.81, as Bullet), restitution 0, no sleeping,
 //!   parent–child contacts off, other self-contacts on, a static half-space ground at y = 0;
@@ -44,7 +45,8 @@ struct JointSlot {
     link_id: usize,
     /// First generalized DoF of this joint in the multibody.
     assembly_id: usize,
-    /// Joint origin in the carrier's frame (zero unless fixed).
+    /// Joint origin in the carrier's frame (zero unless fixed or the root, whose body frame
+    /// sits at its centre of mass).
     joint_local_m: Vec3,
     /// Body centre in the carrier's frame.
     body_local_m: Vec3,
@@ -82,6 +84,9 @@ pub struct SimWorld {
     root_mode: RootMode,
     pd_method: PdMethod,
     dt_secs: f32,
+    /// The root link's centre of mass in the root joint's frame: where the root body's frame
+    /// origin sits.
+    root_com_m: Vec3,
     /// Per joint: PD error and gain scale of the last [`SimWorld::apply_pd`] (scratch).
     last_error: Vec<Vec3>,
     last_scale: Vec<f32>,
@@ -103,6 +108,38 @@ fn collider_for(shape: &Shape) -> ColliderBuilder {
         Shape::Cylinder { radius_m, length_m } => {
             ColliderBuilder::cylinder(0.5 * length_m, radius_m)
         }
+    }
+}
+
+/// The centre of mass (m, in the root joint's frame) of the root's body and of the bodies
+/// fixed to it, which share the root's rigid body. Shapes are symmetric, so each body's centre
+/// of mass is its offset.
+fn root_link_com_m(character: &Character) -> Vec3 {
+    let n = character.num_joints();
+    // Per joint: its origin in the root joint's frame when it rides on the root link.
+    let mut on_root: Vec<Option<Vec3>> = vec![None; n];
+    let mut weighted = Vec3::ZERO;
+    let mut mass_kg = 0.0;
+    for (j, joint) in character.joints.iter().enumerate() {
+        let origin = match (joint.kind, joint.parent) {
+            (JointKind::Free, None) => Some(Vec3::ZERO),
+            (JointKind::Fixed, Some(p)) => on_root
+                .get(p)
+                .copied()
+                .flatten()
+                .map(|o| o + joint.offset_m),
+            _ => None,
+        };
+        on_root[j] = origin;
+        if let (Some(o), Some(body)) = (origin, character.bodies.get(j)) {
+            weighted += body.mass_kg * (o + body.offset_m);
+            mass_kg += body.mass_kg;
+        }
+    }
+    if mass_kg > 0.0 {
+        weighted / mass_kg
+    } else {
+        Vec3::ZERO
     }
 }
 
@@ -136,6 +173,12 @@ impl SimWorld {
         let mut kin = Kinematics::new(character);
         kin.compute(character, &rest);
 
+        // The root body's frame sits at its centre of mass, not at the root joint: rapier's
+        // free root integrates the frame origin with the linear velocity that its mass matrix
+        // treats as the centre of mass's, so any other origin drifts by ω × offset while the
+        // root turns (tests/state_velocity.rs). Everything on the root link is placed relative
+        // to it.
+        let root_com_m = root_link_com_m(character);
         let mut slots: Vec<JointSlot> = Vec::with_capacity(character.num_joints());
         for (j, joint) in character.joints.iter().enumerate() {
             let body = &character.bodies[j];
@@ -154,17 +197,21 @@ impl SimWorld {
                     };
                     let rb = w.insert_body(
                         builder
-                            .pose(RPose::from_parts(t.translation, t.rotation))
+                            .pose(RPose::from_parts(
+                                t.translation + t.rotation * root_com_m,
+                                t.rotation,
+                            ))
                             .can_sleep(false),
                     );
-                    w.insert_collider(collider.translation(body.offset_m), Some(rb));
+                    let body_local_m = body.offset_m - root_com_m;
+                    w.insert_collider(collider.translation(body_local_m), Some(rb));
                     JointSlot {
                         kind: joint.kind,
                         body: rb,
                         link_id: 0,
                         assembly_id: 0,
-                        joint_local_m: Vec3::ZERO,
-                        body_local_m: body.offset_m,
+                        joint_local_m: -root_com_m,
+                        body_local_m,
                         parent_body: rb,
                         kp: 0.0,
                         kd: 0.0,
@@ -331,6 +378,7 @@ impl SimWorld {
             root_mode,
             pd_method: config.pd_method,
             dt_secs,
+            root_com_m,
             last_error: vec![Vec3::ZERO; n],
             last_scale: vec![1.0; n],
             ground_contact: vec![false; n],
@@ -382,7 +430,13 @@ impl SimWorld {
         let w = &mut self.world;
         let root = &self.slots[0];
         if let Some(rb) = w.bodies.get_mut(root.body) {
-            rb.set_position(RPose::from_parts(pose.root_pos_m, pose.root_rot), true);
+            rb.set_position(
+                RPose::from_parts(
+                    pose.root_pos_m + pose.root_rot * self.root_com_m,
+                    pose.root_rot,
+                ),
+                true,
+            );
         }
         let Some(mb) = w.multibody_joints.get_multibody_mut(self.multibody) else {
             return;

@@ -8,6 +8,34 @@ use serde::{Deserialize, Serialize};
 
 pub use runspec::{CharacterSection, MotionSection};
 
+/// Sets `section.key=value` (dotted path, TOML value) in a parsed run file.
+fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<()> {
+    let (key, value) = assignment
+        .split_once('=')
+        .context("expected section.key=value, e.g. train.seed=2")?;
+    let parts: Vec<&str> = key.trim().split('.').collect();
+    anyhow::ensure!(
+        parts.len() >= 2 && parts.iter().all(|p| !p.is_empty()),
+        "expected a dotted key section.key, e.g. train.seed"
+    );
+    let value = value.trim();
+    let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(value.to_string()));
+    let mut at = table;
+    for part in &parts[..parts.len() - 1] {
+        let entry = at
+            .entry((*part).to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        at = entry
+            .as_table_mut()
+            .with_context(|| format!("`{part}` is not a section"))?;
+    }
+    at.insert(parts[parts.len() - 1].to_string(), parsed);
+    Ok(())
+}
+
 /// The episode-length curriculum (DeepMimic: 0.5 s growing to 20 s).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -69,6 +97,10 @@ pub struct TrainConfig {
     pub test_episode_secs: f64,
     /// Also keep a checkpoint every this many iterations. Default 100.
     pub checkpoint_every_iters: u64,
+    /// Also keep `checkpoints/samples_N.safetensors` at the first iteration that reaches
+    /// each of these sample counts (the study's figures show the policy at 2.2 M and 1.3 M
+    /// samples). Default none.
+    pub keep_at_samples: Vec<u64>,
     /// Training episode limit (s) when there is no curriculum. Default 10.
     pub episode_secs: f64,
     /// The episode-length curriculum; absent = fixed `episode_secs`. Default absent.
@@ -89,6 +121,7 @@ impl Default for TrainConfig {
             test_episodes: 32,
             test_episode_secs: 20.0,
             checkpoint_every_iters: 100,
+            keep_at_samples: Vec::new(),
             episode_secs: 10.0,
             curriculum: None,
         }
@@ -119,10 +152,28 @@ impl RunConfig {
     /// Reads a run.toml; relative paths inside it become relative to its folder (falling
     /// back to the repository root for the shipped data).
     pub fn load(path: &Path) -> Result<Self> {
+        Self::load_with(path, &[])
+    }
+
+    /// [`RunConfig::load`] with `overrides` applied first: `section.key=value` each, the value
+    /// in TOML syntax (`train.seed=2`, `train.name="walk_seed2"`, `ppo.actor_hidden=[64,64]`;
+    /// a value that is not TOML is taken as a string).
+    pub fn load_with(path: &Path, overrides: &[String]) -> Result<Self> {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let mut cfg: Self =
-            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let parse_error = |e: toml::de::Error| anyhow::anyhow!("{}: {e}", path.display());
+        // Without overrides the file is parsed as text, so that errors give its line.
+        let mut cfg: Self = if overrides.is_empty() {
+            toml::from_str(&text).map_err(parse_error)?
+        } else {
+            let mut table: toml::Table = toml::from_str(&text).map_err(parse_error)?;
+            for o in overrides {
+                apply_override(&mut table, o).with_context(|| format!("--set {o}"))?;
+            }
+            toml::Value::Table(table).try_into().map_err(|e| {
+                anyhow::anyhow!("{} with --set {}: {e}", path.display(), overrides.join(" "))
+            })?
+        };
         let dir = path.parent().unwrap_or(Path::new("."));
         let mut spec = cfg.env_spec();
         spec.resolve_paths(dir);

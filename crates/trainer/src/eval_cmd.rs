@@ -97,6 +97,20 @@ pub fn run(args: &Args) -> Result<()> {
             "MPJPE              {:.1} mm global, {:.1} mm root-relative",
             report.mpjpe_mm, report.mpjpe_local_mm
         );
+        println!(
+            "airborne per cycle {:.3} s  (clip {:.3} s; no body within {} mm of the ground)",
+            report.airborne_secs_per_cycle,
+            report.clip_airborne_secs_per_cycle,
+            1000.0 * motion::airborne::AIRBORNE_CLEARANCE_M
+        );
+        println!(
+            "peak root height   {:.3} m above standing  (clip {:.3} m)",
+            report.peak_root_height_m, report.clip_peak_root_height_m
+        );
+        println!(
+            "COM lateral offset {:+.4} m mean, {:.4} m RMS  (from the reference's; + = right)",
+            report.com_lateral_offset_m, report.com_lateral_rms_m
+        );
     }
     Ok(())
 }

@@ -28,6 +28,21 @@ pub struct EvalReport {
     pub mpjpe_mm: f64,
     /// Root-relative mean per-joint position error (mm).
     pub mpjpe_local_mm: f64,
+    /// Time the simulated character is airborne per cycle of the clip (s), over all test
+    /// steps (rule: `motion::airborne`).
+    pub airborne_secs_per_cycle: f64,
+    /// The same for the clip itself, played kinematically over one cycle.
+    pub clip_airborne_secs_per_cycle: f64,
+    /// The simulated root's highest point above standing (m), averaged over episodes.
+    pub peak_root_height_m: f64,
+    /// The clip's root's highest point above standing (m).
+    pub clip_peak_root_height_m: f64,
+    /// Mean sideways offset of the simulated centre of mass from the reference's (m), along
+    /// the reference's heading-frame right (+z rotated by its heading): + = to the
+    /// character's right. Over all test steps, that is over whole gait cycles.
+    pub com_lateral_offset_m: f64,
+    /// Root mean square of that offset (m): how far it swings either way.
+    pub com_lateral_rms_m: f64,
 }
 
 /// The episode model of the test protocol: `model` with the test length, random starts and
@@ -98,6 +113,11 @@ pub fn evaluate(
     let mut strayed = vec![false; n];
     let (mut err_g, mut err_l, mut err_n) = (0.0f64, 0.0f64, 0u64);
     let c = &model.character;
+    let control_dt_secs = model.control_dt_secs();
+    let mut flight = motion::airborne::FlightMeter::new(c, control_dt_secs);
+    let mut peaks = vec![motion::airborne::FlightMeter::new(c, control_dt_secs); n];
+    let mut bodies = vec![motion::Transform::default(); c.num_joints()];
+    let (mut lateral_sum, mut lateral_sq) = (0.0f64, 0.0f64);
     while active.iter().any(|x| *x) {
         act(&obs, n, &mut actions);
         let infos: Vec<Option<sim::StepInfo>> = envs
@@ -122,6 +142,17 @@ pub fn evaluate(
                 l += f64::from(ls.distance(lr));
                 body += f64::from(s.body_pos_m[j].distance(r.body_pos_m[j]));
             }
+            for ((t, p), q) in bodies.iter_mut().zip(&s.body_pos_m).zip(&s.body_rot) {
+                t.translation = *p;
+                t.rotation = *q;
+            }
+            let lowest_m = motion::airborne::lowest_point_m(c, &bodies);
+            flight.add(lowest_m, s.root_pos_m().y);
+            peaks[i].add(lowest_m, s.root_pos_m().y);
+            let right = motion::math::heading_rot(r.root_rot()) * glam::Vec3::Z;
+            let lateral_m = f64::from((s.com_m(c) - r.com_m(c)).dot(right));
+            lateral_sum += lateral_m;
+            lateral_sq += lateral_m * lateral_m;
             err_g += g / nj as f64;
             err_l += l / nj as f64;
             err_n += 1;
@@ -136,6 +167,15 @@ pub fn evaluate(
     }
     let k = n.max(1) as f64;
     let mean_return = ret.iter().sum::<f64>() / k;
+    let cycle_secs = model.clip.duration_secs();
+    let sim_flight = flight.flight(cycle_secs);
+    // A clip the character cannot hold (a bad layout) has no flight to compare with.
+    let clip_flight = motion::airborne::clip_flight(c, &model.clip).unwrap_or_default();
+    let peak_root_height_m = peaks
+        .iter()
+        .map(|m| m.flight(cycle_secs).peak_root_height_m)
+        .sum::<f64>()
+        / k;
     EvalReport {
         episodes: n,
         mean_return,
@@ -150,5 +190,11 @@ pub fn evaluate(
             / k,
         mpjpe_mm: 1000.0 * err_g / err_n.max(1) as f64,
         mpjpe_local_mm: 1000.0 * err_l / err_n.max(1) as f64,
+        airborne_secs_per_cycle: sim_flight.airborne_secs_per_cycle,
+        clip_airborne_secs_per_cycle: clip_flight.airborne_secs_per_cycle,
+        peak_root_height_m,
+        clip_peak_root_height_m: clip_flight.peak_root_height_m,
+        com_lateral_offset_m: lateral_sum / err_n.max(1) as f64,
+        com_lateral_rms_m: (lateral_sq / err_n.max(1) as f64).sqrt(),
     }
 }

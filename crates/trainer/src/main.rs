@@ -40,6 +40,12 @@ struct Cli {
     /// it would train; no run folder is written.
     #[arg(long, requires = "config")]
     check: bool,
+    /// Override one run.toml key for this run: `section.key=value`, the value in TOML syntax
+    /// (e.g. `--set train.seed=2 --set train.name=walk_seed2`). A value that is not TOML is
+    /// taken as a string; quote a string that reads as a number or boolean
+    /// (`'train.name="2"'`). Repeatable.
+    #[arg(long, value_name = "KEY=VALUE", requires = "config")]
+    set: Vec<String>,
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -68,8 +74,8 @@ fn main() -> std::process::ExitCode {
         Some(Command::InspectMotion(args)) => inspect_motion::run(&args),
         Some(Command::Eval(args)) => eval_cmd::run(&args),
         Some(Command::Plot(args)) => plot::run(&args),
-        None if cli.check => train::check(cli.config.as_deref()),
-        None => train::run(cli.config.as_deref(), cli.resume.as_deref()),
+        None if cli.check => train::check(cli.config.as_deref(), &cli.set),
+        None => train::run(cli.config.as_deref(), cli.resume.as_deref(), &cli.set),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

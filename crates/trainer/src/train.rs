@@ -5,7 +5,8 @@
 //! - `metrics.jsonl`: one JSON object per iteration (the first rollout only seeds the
 //!   observation normaliser, so iteration 1 starts after one rollout's samples);
 //! - `checkpoints/latest.safetensors`, `best.safetensors` (best test return) and
-//!   `iter_NNNNNN.safetensors` every `checkpoint_every_iters`: policy checkpoints;
+//!   `iter_NNNNNN.safetensors` every `checkpoint_every_iters`, and `samples_N.safetensors` at
+//!   the first iteration that reaches each of `keep_at_samples`: policy checkpoints;
 //! - `state/agent.pt` and `state/trainer.json`: what `--resume` needs (weights, optimiser
 //!   moments, normaliser sums, learning rate, iteration, samples, clock).
 //!
@@ -79,9 +80,9 @@ fn iter_seed(seed: u64, iteration: u64, stream: u64) -> u64 {
 }
 
 /// `trainer --check run.toml`: loads everything a run needs and prints a summary.
-pub fn check(config_path: Option<&Path>) -> Result<()> {
+pub fn check(config_path: Option<&Path>, overrides: &[String]) -> Result<()> {
     let path = config_path.context("give a run.toml to check")?;
-    let cfg = RunConfig::load(path)?;
+    let cfg = RunConfig::load_with(path, overrides)?;
     let ppo_cfg = cfg.ppo.resolve()?;
     let model = cfg.env_spec().build_model()?;
     println!(
@@ -104,9 +105,13 @@ pub fn check(config_path: Option<&Path>) -> Result<()> {
 }
 
 /// Trains as `config_path` says, or continues the run in `resume`.
-pub fn run(config_path: Option<&Path>, resume: Option<&Path>) -> Result<()> {
+pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[String]) -> Result<()> {
     let (cfg, dir, mut state) = match (config_path, resume) {
         (_, Some(run)) => {
+            anyhow::ensure!(
+                overrides.is_empty(),
+                "--set cannot change a run being resumed (its config.toml is fixed)"
+            );
             let dir = RunDir {
                 root: run.to_path_buf(),
             };
@@ -122,7 +127,7 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>) -> Result<()> {
             (cfg, dir, state)
         }
         (Some(path), None) => {
-            let cfg = RunConfig::load(path)?;
+            let cfg = RunConfig::load_with(path, overrides)?;
             let dir = RunDir {
                 root: cfg.train.runs_dir.join(cfg.name()),
             };
@@ -179,8 +184,11 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>) -> Result<()> {
     // The run folder.
     std::fs::create_dir_all(dir.checkpoints())?;
     std::fs::create_dir_all(dir.state())?;
+    // What config.toml holds; the checkpoints' hash and clip name come from it, so that they
+    // are the same in every session of a run, wherever it was started from.
+    let stored = portable(&cfg, &dir.root);
     if !resumed {
-        write_atomic(&dir.config(), toml::to_string(&cfg)?.as_bytes())?;
+        write_atomic(&dir.config(), config_text(&stored)?.as_bytes())?;
         write_atomic(&dir.metrics(), b"")?;
     } else {
         // Keep the metrics of the iterations the saved state covers.
@@ -200,10 +208,13 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>) -> Result<()> {
     let mut metrics = std::fs::OpenOptions::new()
         .append(true)
         .open(dir.metrics())?;
-    let hash = cfg.hash();
+    let hash = stored.hash();
     let meta = BTreeMap::from([
         ("character".to_string(), model.character.name.clone()),
-        ("motion".to_string(), cfg.motion.file.display().to_string()),
+        (
+            "motion".to_string(),
+            stored.motion.file.display().to_string(),
+        ),
         ("sim_hz".to_string(), cfg.sim.sim_hz.to_string()),
         ("control_hz".to_string(), cfg.sim.control_hz.to_string()),
         (
@@ -371,6 +382,19 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>) -> Result<()> {
             save_state(&agent, &state, &dir)?;
             save(&agent, &state, "latest.safetensors")?;
         }
+        // The samples before this iteration; iteration 1 also counts the normaliser's rollout,
+        // so a count inside it is kept at iteration 1.
+        let samples_before = if state.iteration == 1 {
+            0
+        } else {
+            state.samples - rollout.len() as u64
+        };
+        for &at in &cfg.train.keep_at_samples {
+            // The first iteration at or past `at` (a resumed run has kept the earlier ones).
+            if state.samples >= at && samples_before < at {
+                save(&agent, &state, &milestone_name(at))?;
+            }
+        }
         if state.iteration % cfg.train.checkpoint_every_iters == 0 {
             save(
                 &agent,
@@ -415,6 +439,33 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The checkpoint kept at the first iteration that reaches `samples` samples
+/// (`[train] keep_at_samples`).
+pub fn milestone_name(samples: u64) -> String {
+    format!("samples_{samples}.safetensors")
+}
+
+/// The configuration as config.toml stores it: the character and clip paths written so that
+/// the run folder stays valid when moved (see `runspec::paths::portable`).
+fn portable(cfg: &RunConfig, run_dir: &Path) -> RunConfig {
+    let mut spec = cfg.env_spec();
+    spec.make_portable(run_dir);
+    let mut out = cfg.clone();
+    out.character = spec.character;
+    out.motion = spec.motion;
+    out
+}
+
+/// config.toml's text.
+fn config_text(stored: &RunConfig) -> Result<String> {
+    Ok(format!(
+        "# The resolved configuration of this run, written by `trainer` before its first step.\n\
+         # Relative paths: to this folder when the file is inside it, else to the deepmimic-rs\n\
+         # repository root.\n{}",
+        toml::to_string(stored)?
+    ))
 }
 
 fn save_state(agent: &ppo::Agent, state: &TrainerState, dir: &RunDir) -> Result<()> {

@@ -37,17 +37,22 @@ fn help_lists_the_commands() {
 
 #[test]
 fn inspect_motion_warns_about_the_incomplete_jump_hop_cycle() {
-    let Some(shared) = shared("inspect_motion_warns_about_the_incomplete_jump_hop_cycle") else {
-        return;
-    };
-    let hop = shared.join("hmmr/jump_hop.txt");
+    // The study's clip ships with the project (data/motions/README.md).
+    let hop = repo().join("data/motions/jump_hop.txt");
     let (ok, stdout, stderr) = trainer(&["inspect-motion", hop.to_str().unwrap()]);
     assert!(ok, "{stderr}");
-    // Spec §12: 120 frames at 1/60 s, 1.983 s, the root advances +1.894 m in x.
+    // The clip's source notes: 120 frames at 1/60 s, 1.983 s, the root advances +1.894 m in x.
     assert!(stdout.contains("duration      1.98"), "{stdout}");
     assert!(stdout.contains("(120 frames at 60.0 Hz)"), "{stdout}");
     assert!(stdout.contains("root delta    (+1.894,"), "{stdout}");
     assert!(stdout.contains("WARNING: not a complete cycle"), "{stdout}");
+    // Its lowest point leaves the ground after frame 8 and never comes back (the clip ends
+    // about 10 cm up, before the landing): forward kinematics of its frames in Python, at
+    // t = i/30 s for i = 0..58, puts 53 of the 59 samples above 2 cm: 53/59 × 1.9833 s.
+    assert!(stdout.contains("flight        airborne 1.78"), "{stdout}");
+    let Some(shared) = shared("inspect_motion_warns_about_the_incomplete_jump_hop_cycle") else {
+        return;
+    };
 
     let walk = shared.join("deepmimic/motions/humanoid3d_walk.txt");
     let (ok, stdout, stderr) = trainer(&["inspect-motion", walk.to_str().unwrap()]);

@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{repo, trainer};
+use common::{repo, trainer, trainer_in};
 
 use std::path::{Path, PathBuf};
 
@@ -209,6 +209,120 @@ fn every_shipped_run_config_checks() {
             n += 1;
         }
     }
-    // walk, run, jump, walk_paper, smoke.
-    assert!(n >= 5, "only {n} run configs");
+    // walk, walk_paper, run, run_heavy_left_hip, jump_hop, run_paper, jump, smoke.
+    assert!(n >= 8, "only {n} run configs");
+}
+
+#[test]
+fn run_folder_stays_valid_when_moved_and_keeps_milestones() {
+    let Some((dir, cfg)) = smoke("portable", 96) else {
+        return;
+    };
+    // 32 samples seed the normaliser and each iteration adds 32: iteration 1 reaches 64
+    // and iteration 2 reaches 96, so keep_at_samples = [50, 96] keeps iterations 1 and 2.
+    let (ok, out, err) = trainer(&[
+        cfg.to_str().unwrap(),
+        "--set",
+        "train.keep_at_samples=[50, 96]",
+    ]);
+    assert!(ok, "{out}\n{err}");
+    let run = dir.join("runs/smoke");
+    let ck = |name: &str| policy::Checkpoint::load(&run.join("checkpoints").join(name)).unwrap();
+    assert_eq!(ck("samples_50.safetensors").samples, 64);
+    assert_eq!(ck("samples_96.safetensors").samples, 96);
+    // The clip was given as an absolute path inside the repository: config.toml stores it
+    // relative to the repository root, not to the directory the training started from.
+    let text = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(
+        text.contains("file = \"data/motions/humanoid3d_walk.txt\"")
+            && text.contains("file = \"data/characters/humanoid3d.toml\""),
+        "{text}"
+    );
+    // Moved elsewhere and used from another directory, the folder still evaluates and resumes.
+    let moved = dir.join("elsewhere/smoke_moved");
+    std::fs::create_dir_all(moved.parent().unwrap()).unwrap();
+    std::fs::rename(&run, &moved).unwrap();
+    let (ok, out, err) = trainer_in(
+        &dir,
+        &["eval", "elsewhere/smoke_moved", "--episodes", "1", "--json"],
+    );
+    assert!(ok, "{out}\n{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for key in [
+        "airborne_secs_per_cycle",
+        "clip_airborne_secs_per_cycle",
+        "peak_root_height_m",
+        "clip_peak_root_height_m",
+        "com_lateral_offset_m",
+        "com_lateral_rms_m",
+    ] {
+        assert!(v[key].is_number(), "{key} missing: {out}");
+    }
+    // The walk clip walks: at every 30 Hz sample some body is within 2 cm of the ground (its
+    // lowest point peaks at 14 mm, by forward kinematics of the clip in Python).
+    assert_eq!(v["clip_airborne_secs_per_cycle"], 0.0, "{out}");
+    let (ok, out, err) = trainer_in(&dir, &["--resume", "elsewhere/smoke_moved"]);
+    assert!(ok && out.contains("finished"), "{out}\n{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn set_overrides_a_key_and_names_bad_ones() {
+    let Some((dir, cfg)) = smoke("set", 96) else {
+        return;
+    };
+    let cfg = cfg.to_str().unwrap();
+    let (ok, out, err) = trainer(&["--check", cfg, "--set", "train.num_envs=3"]);
+    assert!(ok && out.contains(" 3 envs"), "{out}{err}");
+    let (ok, out, err) = trainer(&["--check", cfg, "--set", "train.name=other"]);
+    assert!(ok && out.contains("run other in"), "{out}{err}");
+    let (ok, _, err) = trainer(&["--check", cfg, "--set", "train.num_envz=3"]);
+    assert!(!ok && err.contains("num_envz"), "{err}");
+    let (ok, _, err) = trainer(&["--check", cfg, "--set", "seed=3"]);
+    assert!(!ok && err.contains("section.key"), "{err}");
+    let (ok, _, err) = trainer(&["--check", cfg, "--set", "train.num_envs=-1"]);
+    assert!(!ok && err.contains("num_envs"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The study's rows as shipped under data/study (docs/STUDY.md).
+const STUDY_ROWS: [&str; 5] = ["walk", "run", "run_heavy_left_hip", "jump_hop", "run_paper"];
+
+#[test]
+fn every_shipped_study_folder_evaluates() {
+    let study = repo().join("data/study");
+    let Ok(entries) = std::fs::read_dir(&study) else {
+        println!("SKIP every_shipped_study_folder_evaluates: no data/study yet");
+        return;
+    };
+    let mut n = 0;
+    for entry in entries {
+        let path = entry.unwrap().path();
+        if !path.is_dir() {
+            continue;
+        }
+        let row = path.file_name().unwrap().to_string_lossy().into_owned();
+        assert!(
+            STUDY_ROWS.contains(&row.as_str()),
+            "data/study/{row} is not a row of the study"
+        );
+        // Its clip must be there (the DeepMimic clips come from scripts/setup-data.sh).
+        let text = std::fs::read_to_string(path.join("config.toml")).unwrap();
+        assert!(text.contains(&format!("name = \"{row}\"")), "{row}: {text}");
+        // From another directory, as a user of a fresh checkout would.
+        let (ok, out, err) = trainer_in(
+            &std::env::temp_dir(),
+            &["eval", path.to_str().unwrap(), "--episodes", "2", "--json"],
+        );
+        assert!(ok, "data/study/{row}: {out}\n{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert!(
+            v["normalized_return"].as_f64().unwrap() > 0.0,
+            "{row}: {out}"
+        );
+        let ck = policy::Checkpoint::load(&path.join("checkpoints/latest.safetensors")).unwrap();
+        assert!(ck.samples > 0, "{row}");
+        n += 1;
+    }
+    println!("{n} study folders evaluated");
 }

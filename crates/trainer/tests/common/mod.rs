@@ -18,9 +18,14 @@ pub fn repo() -> PathBuf {
 
 /// Runs the trainer binary from the repository root: (success, stdout, stderr).
 pub fn trainer(args: &[&str]) -> (bool, String, String) {
+    trainer_in(&repo(), args)
+}
+
+/// Runs the trainer binary from `cwd`: (success, stdout, stderr).
+pub fn trainer_in(cwd: &Path, args: &[&str]) -> (bool, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_trainer"))
         .args(args)
-        .current_dir(repo())
+        .current_dir(cwd)
         .output()
         .unwrap();
     (

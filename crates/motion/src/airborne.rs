@@ -1,0 +1,126 @@
+//! Flight: when a character is off the ground, and how high its root goes. One rule for a
+//! clip played kinematically and for a simulated character, so that the two can be compared
+//! (the study's jump-hop character "never left the ground"; this is how that is measured).
+//!
+//! A character is airborne while the lowest point of every body's shape is more than
+//! [`AIRBORNE_CLEARANCE_M`] above the ground (y = 0). The peak root height is measured above
+//! the standing root height: the root joint's height in the rest pose with the lowest point
+//! on the ground.
+
+use crate::character::Character;
+use crate::clip::MotionClip;
+use crate::error::Result;
+use crate::kinematics::Kinematics;
+use crate::math::Transform;
+use crate::pose::Pose;
+
+/// Clearance (m) above which a character counts as airborne: 2 cm, above the few millimetres
+/// by which resting simulated feet or retargeted clip feet sit off the ground, and below the
+/// height a foot clears in a hop.
+pub const AIRBORNE_CLEARANCE_M: f32 = 0.02;
+
+/// Sampling rate (Hz) of [`clip_flight`]: DeepMimic's 30 Hz control rate, the rate at which
+/// the simulated character is observed.
+pub const FLIGHT_SAMPLE_HZ: f64 = 30.0;
+
+/// Flight statistics over some stretch of motion.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Flight {
+    /// Time airborne per cycle of the clip (s): airborne time × clip duration / time observed.
+    pub airborne_secs_per_cycle: f64,
+    /// Fraction of the observed time airborne.
+    pub airborne_fraction: f64,
+    /// The highest root height above standing (m).
+    pub peak_root_height_m: f64,
+}
+
+/// The root joint's height (m) when the character stands in its rest pose with its lowest
+/// point on the ground.
+pub fn standing_root_height_m(character: &Character) -> f32 {
+    let mut k = Kinematics::new(character);
+    k.compute(character, &Pose::rest(character));
+    -k.lowest_y(character, 0..character.num_joints())
+}
+
+/// The lowest point (m) of `character`'s shapes placed at `world_from_body` (one per body).
+pub fn lowest_point_m(character: &Character, world_from_body: &[Transform]) -> f32 {
+    character
+        .bodies
+        .iter()
+        .zip(world_from_body)
+        .map(|(b, t)| b.shape.lowest_y(t))
+        .fold(f32::INFINITY, f32::min)
+}
+
+/// Accumulates [`Flight`] from samples at a fixed rate.
+#[derive(Clone, Debug)]
+pub struct FlightMeter {
+    standing_root_m: f32,
+    dt_secs: f64,
+    samples: u64,
+    airborne: u64,
+    peak_root_m: f32,
+}
+
+impl FlightMeter {
+    /// A meter for `character` sampled every `dt_secs`.
+    pub fn new(character: &Character, dt_secs: f64) -> Self {
+        Self {
+            standing_root_m: standing_root_height_m(character),
+            dt_secs,
+            samples: 0,
+            airborne: 0,
+            peak_root_m: f32::NEG_INFINITY,
+        }
+    }
+
+    /// One sample: the character's lowest point and root joint height (m).
+    pub fn add(&mut self, lowest_point_m: f32, root_height_m: f32) {
+        self.samples += 1;
+        if lowest_point_m > AIRBORNE_CLEARANCE_M {
+            self.airborne += 1;
+        }
+        self.peak_root_m = self.peak_root_m.max(root_height_m);
+    }
+
+    /// Adds another meter's samples (for meters run side by side).
+    pub fn merge(&mut self, other: &Self) {
+        self.samples += other.samples;
+        self.airborne += other.airborne;
+        self.peak_root_m = self.peak_root_m.max(other.peak_root_m);
+    }
+
+    /// The statistics, with cycles of `cycle_secs`; all zero before the first sample.
+    pub fn flight(&self, cycle_secs: f64) -> Flight {
+        if self.samples == 0 {
+            return Flight::default();
+        }
+        let observed_secs = self.samples as f64 * self.dt_secs;
+        let airborne_secs = self.airborne as f64 * self.dt_secs;
+        Flight {
+            airborne_secs_per_cycle: airborne_secs * cycle_secs / observed_secs,
+            airborne_fraction: self.airborne as f64 / self.samples as f64,
+            peak_root_height_m: f64::from(self.peak_root_m - self.standing_root_m),
+        }
+    }
+}
+
+/// The clip's own flight over one cycle, sampled at [`FLIGHT_SAMPLE_HZ`].
+pub fn clip_flight(character: &Character, clip: &MotionClip) -> Result<Flight> {
+    clip.check_layout(character)?;
+    let dt_secs = 1.0 / FLIGHT_SAMPLE_HZ;
+    let duration_secs = clip.duration_secs();
+    let n = ((duration_secs * FLIGHT_SAMPLE_HZ).round() as usize).max(1);
+    let mut meter = FlightMeter::new(character, dt_secs);
+    let mut k = Kinematics::new(character);
+    let mut pose = Pose::rest(character);
+    for i in 0..n {
+        clip.sample_pose_into(i as f64 * dt_secs, &mut pose);
+        k.compute(character, &pose);
+        meter.add(
+            lowest_point_m(character, &k.world_from_body),
+            pose.root_pos_m.y,
+        );
+    }
+    Ok(meter.flight(duration_secs))
+}

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Copies what a study row ships from a run folder into data/study/<row>: config.toml,
+# metrics.jsonl, checkpoints/latest.safetensors, the checkpoints kept at the study's sample
+# counts (checkpoints/samples_*.safetensors), and eval.json (`trainer eval --json`, 32
+# episodes, seed 12345). The copy is a run folder that `trainer eval` and the viewer read.
+#
+# Usage: scripts/study-ship.sh RUN_DIR DEST_DIR
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+[ "$#" -eq 2 ] || { echo "usage: scripts/study-ship.sh RUN_DIR DEST_DIR" >&2; exit 2; }
+src=$1 dest=$2
+for f in config.toml metrics.jsonl checkpoints/latest.safetensors; do
+  [ -f "$src/$f" ] || { echo "study-ship: $src/$f is missing (is $src a finished run folder?)" >&2; exit 1; }
+done
+mkdir -p "$(dirname "$dest")"
+# Beside the destination (a rename within one file system); a hidden name, so that nothing
+# takes a half-written copy for a row.
+tmp=$(mktemp -d "$(dirname "$dest")/.$(basename "$dest").tmp.XXXXXX")
+trap 'rm -rf "$tmp"' EXIT
+mkdir -p "$tmp/checkpoints"
+cp "$src/config.toml" "$src/metrics.jsonl" "$tmp/"
+cp "$src/checkpoints/latest.safetensors" "$tmp/checkpoints/"
+for f in "$src"/checkpoints/samples_*.safetensors; do
+  [ -e "$f" ] && cp "$f" "$tmp/checkpoints/"
+done
+cargo run --release --locked --quiet -p trainer -- eval "$tmp" --json --episodes 32 --seed 12345 > "$tmp/eval.json"
+rm -rf "$dest"
+mv "$tmp" "$dest"
+trap - EXIT
+echo "study-ship: $dest ($(du -sh "$dest" | cut -f1)); normalized return $(grep -o '"normalized_return": [0-9.]*' "$dest/eval.json" | cut -d' ' -f2)"
