@@ -16,6 +16,7 @@ mkdir -p "$(dirname "$dest")"
 # Beside the destination (a rename within one file system); a hidden name, so that nothing
 # takes a half-written copy for a row.
 tmp=$(mktemp -d "$(dirname "$dest")/.$(basename "$dest").tmp.XXXXXX")
+chmod 755 "$tmp"
 trap 'rm -rf "$tmp"' EXIT
 mkdir -p "$tmp/checkpoints"
 cp "$src/config.toml" "$src/metrics.jsonl" "$tmp/"
