@@ -53,4 +53,5 @@ for row in "${rows[@]}"; do
   scripts/study-ship.sh "$runs/$row" "data/study/$row"
 done
 scripts/study-figures.sh
-echo "== study: done; table inputs in data/study/*/eval.json, figures in docs/study/"
+echo "== study: done; Table 1 (docs/STUDY.md) from data/study:"
+python3 scripts/study_table.py
