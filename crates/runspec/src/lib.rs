@@ -10,4 +10,4 @@ pub mod paths;
 pub mod sections;
 
 pub use error::{Error, Result};
-pub use sections::{CharacterSection, EnvSpec, MotionSection};
+pub use sections::{CharacterSection, EnvSpec, LoopOverride, MotionSection};

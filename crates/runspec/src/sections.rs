@@ -41,18 +41,33 @@ impl CharacterSection {
     }
 }
 
+/// How the reference clip repeats, overriding the clip file's `"Loop"`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LoopOverride {
+    /// Cyclic: time wraps and each cycle offsets the root by the clip's displacement.
+    Wrap,
+    /// Acyclic: the reference holds the last frame past the clip's end.
+    None,
+}
+
 /// `[motion]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MotionSection {
     /// The reference clip (DeepMimic motion JSON). Default data/motions/humanoid3d_walk.txt.
     pub file: PathBuf,
+    /// `"wrap"` or `"none"` instead of the clip's own `"Loop"` (e.g. `"none"` for a clip
+    /// whose cycle is incomplete). Default: the clip's.
+    #[serde(rename = "loop", skip_serializing_if = "Option::is_none")]
+    pub loop_mode: Option<LoopOverride>,
 }
 
 impl Default for MotionSection {
     fn default() -> Self {
         Self {
             file: PathBuf::from(DEFAULT_MOTION),
+            loop_mode: None,
         }
     }
 }
@@ -60,11 +75,28 @@ impl Default for MotionSection {
 impl MotionSection {
     /// Loads the clip for `character`.
     pub fn load(&self, character: &motion::Character) -> Result<motion::MotionClip> {
-        motion::deepmimic::load_clip(&self.file, character).map_err(|source| Error::Motion {
+        let err = |source| Error::Motion {
             what: "motion clip",
             path: self.file.clone(),
             source,
-        })
+        };
+        let clip = motion::deepmimic::load_clip(&self.file, character).map_err(err)?;
+        let mode = match self.loop_mode {
+            None => return Ok(clip),
+            Some(LoopOverride::Wrap) => motion::LoopMode::Wrap,
+            Some(LoopOverride::None) => motion::LoopMode::Clamp,
+        };
+        if mode == clip.loop_mode() {
+            return Ok(clip);
+        }
+        motion::MotionClip::new(
+            &self.file.display().to_string(),
+            mode,
+            clip.frames().to_vec(),
+            clip.frame_dt_secs().to_vec(),
+            clip.vel_filter_cutoff_hz(),
+        )
+        .map_err(err)
     }
 }
 

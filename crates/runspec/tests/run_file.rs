@@ -77,3 +77,38 @@ fn missing_files_are_named() {
         "{msg}"
     );
 }
+
+#[test]
+fn motion_loop_overrides_the_clip_files_loop() {
+    // The shipped jump-hop clip says "wrap" (data/motions/README.md); `[motion] loop = "none"`
+    // makes it acyclic: past its end the reference holds the last frame, so the root no
+    // longer advances by the cycle's +1.894 m.
+    let clip = repo().join("data/motions/jump_hop.txt");
+    let text = format!(
+        "[motion]\nfile = {:?}\nloop = \"none\"\n",
+        clip.display().to_string()
+    );
+    let spec = EnvSpec::load_run_file(&write("loop_none.toml", &text)).unwrap();
+    let model = spec.build_model().unwrap();
+    let c = &model.clip;
+    assert_eq!(c.loop_mode(), motion::LoopMode::Clamp);
+    let end = c.sample_pose(c.duration_secs()).root_pos_m;
+    let later = c.sample_pose(c.duration_secs() + 1.0).root_pos_m;
+    assert_eq!(end, later);
+    // Without the key the file's own "wrap" holds: one cycle later the root is 1.894 m on.
+    let text = format!("[motion]\nfile = {:?}\n", clip.display().to_string());
+    let spec = EnvSpec::load_run_file(&write("loop_file.toml", &text)).unwrap();
+    let c = spec.build_model().unwrap().clip;
+    assert_eq!(c.loop_mode(), motion::LoopMode::Wrap);
+    let dx = c.sample_pose(c.duration_secs() + 0.5).root_pos_m.x - c.sample_pose(0.5).root_pos_m.x;
+    assert!((dx - 1.894).abs() < 1e-3, "{dx}");
+    // A bad value names the key.
+    let text = format!(
+        "[motion]\nfile = {:?}\nloop = \"mirror\"\n",
+        clip.display().to_string()
+    );
+    let err = EnvSpec::load_run_file(&write("loop_bad.toml", &text))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("loop") && err.contains("mirror"), "{err}");
+}
