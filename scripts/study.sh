@@ -39,16 +39,27 @@ i=0
 for row in "${rows[@]}"; do
   i=$((i + 1))
   echo "== study: row $i of ${#rows[@]}: $row (data/runs/$row.toml -> $runs/$row)"
+  budget=()
+  if [ "$row" = run_paper ]; then
+    # DeepMimic's settings get the wall-clock the fast run row took (its metrics' last line).
+    if [ -f data/study/run/metrics.jsonl ]; then
+      minutes=$(tail -n 1 data/study/run/metrics.jsonl | python3 -c 'import json, sys; print(round(json.load(sys.stdin)["wall_secs"] / 60, 1))')
+      echo "study: run_paper trains for $minutes minutes, the run row's wall-clock"
+      budget=(--set "train.max_minutes=$minutes")
+    else
+      echo "study: data/study/run is not there yet: run_paper keeps the max_minutes of data/runs/run_paper.toml" >&2
+    fi
+  fi
   if [ -f "$runs/$row/config.toml" ]; then
     if [ -f "$runs/$row/state/trainer.json" ]; then
       "$trainer" --resume "$runs/$row"
     else
       # Stopped before its first save (iteration 10): nothing to resume, start it again.
       rm -rf "$runs/$row"
-      "$trainer" "data/runs/$row.toml" --set "train.runs_dir=\"$runs\""
+      "$trainer" "data/runs/$row.toml" "${budget[@]}" --set "train.runs_dir=\"$runs\""
     fi
   else
-    "$trainer" "data/runs/$row.toml" --set "train.runs_dir=\"$runs\""
+    "$trainer" "data/runs/$row.toml" "${budget[@]}" --set "train.runs_dir=\"$runs\""
   fi
   scripts/study-ship.sh "$runs/$row" "data/study/$row"
 done
