@@ -83,13 +83,6 @@ impl FlightMeter {
         self.peak_root_m = self.peak_root_m.max(root_height_m);
     }
 
-    /// Adds another meter's samples (for meters run side by side).
-    pub fn merge(&mut self, other: &Self) {
-        self.samples += other.samples;
-        self.airborne += other.airborne;
-        self.peak_root_m = self.peak_root_m.max(other.peak_root_m);
-    }
-
     /// The statistics, with cycles of `cycle_secs`; all zero before the first sample.
     pub fn flight(&self, cycle_secs: f64) -> Flight {
         if self.samples == 0 {
@@ -118,7 +111,7 @@ pub fn clip_flight(character: &Character, clip: &MotionClip) -> Result<Flight> {
         clip.sample_pose_into(i as f64 * dt_secs, &mut pose);
         k.compute(character, &pose);
         meter.add(
-            lowest_point_m(character, &k.world_from_body),
+            k.lowest_y(character, 0..character.num_joints()),
             pose.root_pos_m.y,
         );
     }

@@ -115,7 +115,8 @@ pub fn evaluate(
     let c = &model.character;
     let control_dt_secs = model.control_dt_secs();
     let mut flight = motion::airborne::FlightMeter::new(c, control_dt_secs);
-    let mut peaks = vec![motion::airborne::FlightMeter::new(c, control_dt_secs); n];
+    // Per episode, the root's highest point (m).
+    let mut peak_root_m = vec![f32::NEG_INFINITY; n];
     let mut bodies = vec![motion::Transform::default(); c.num_joints()];
     let (mut lateral_sum, mut lateral_sq) = (0.0f64, 0.0f64);
     while active.iter().any(|x| *x) {
@@ -148,7 +149,7 @@ pub fn evaluate(
             }
             let lowest_m = motion::airborne::lowest_point_m(c, &bodies);
             flight.add(lowest_m, s.root_pos_m().y);
-            peaks[i].add(lowest_m, s.root_pos_m().y);
+            peak_root_m[i] = peak_root_m[i].max(s.root_pos_m().y);
             let right = motion::math::heading_rot(r.root_rot()) * glam::Vec3::Z;
             let lateral_m = f64::from((s.com_m(c) - r.com_m(c)).dot(right));
             lateral_sum += lateral_m;
@@ -171,9 +172,10 @@ pub fn evaluate(
     let sim_flight = flight.flight(cycle_secs);
     // A clip the character cannot hold (a bad layout) has no flight to compare with.
     let clip_flight = motion::airborne::clip_flight(c, &model.clip).unwrap_or_default();
-    let peak_root_height_m = peaks
+    let standing_m = motion::airborne::standing_root_height_m(c);
+    let peak_root_height_m = peak_root_m
         .iter()
-        .map(|m| m.flight(cycle_secs).peak_root_height_m)
+        .map(|&y| f64::from(y - standing_m))
         .sum::<f64>()
         / k;
     EvalReport {
