@@ -4,12 +4,13 @@
 # printed before it runs; a figure whose run folder is not there yet is skipped with a note.
 #
 # Usage: scripts/study-figures.sh [FIGURE...]
-#   FIGURE: fig2 fig3 fig4 fig5 fig6 fig7 (default: all)
+#   FIGURE: fig2 fig3 fig4 fig5 fig6 fig7 fig8 (default: all)
 #   fig2, fig3  the run row at 2.2 M samples and at the end: side-view snapshots, the value
 #               function's prediction in the corner of each
 #   fig4, fig5  the same for the heavy left hip at 1.3 M samples and at the end
 #   fig6        front view, heavy left hip (top row) against the original (bottom row)
 #   fig7        the jump-hop clip (top row) against the simulated character (bottom row)
+#   fig8        beyond the study: the same for the repaired jump hop (docs/STUDY.md, point 8)
 # Environment: VIEWER (default target/release/viewer), STUDY (default data/study),
 #   OUT (default docs/study).
 set -euo pipefail
@@ -39,8 +40,8 @@ figure() {
 figs=("$@")
 for f in "${figs[@]}"; do
   case "$f" in
-    fig[2-7]) ;;
-    *) echo "study-figures: unknown figure '$f' (figures: fig2 ... fig7)" >&2; exit 2 ;;
+    fig[2-8]) ;;
+    *) echo "study-figures: unknown figure '$f' (figures: fig2 ... fig8)" >&2; exit 2 ;;
   esac
 done
 # Whether figure $1 was asked for (all when none were named).
@@ -67,4 +68,6 @@ if sel fig6; then
 fi
 sel fig7 && figure fig7 "$study/jump_hop" --headless --compare data/motions/jump_hop.txt "$study/jump_hop" \
   --no-value --every 0.25 --count 8 --width 320 --height 360 --out "$out/fig7_jump_hop_clip_vs_sim.png"
+sel fig8 && figure fig8 "$study/jump_hop_repaired" --headless --compare data/motions/jump_hop_repaired.txt "$study/jump_hop_repaired" \
+  --no-value --every 0.1 --count 8 --width 320 --height 360 --out "$out/fig8_jump_hop_repaired_clip_vs_sim.png"
 echo "study-figures: done ($out)"

@@ -3,17 +3,18 @@
 # to data/study/<row>, and renders the figures.
 #
 # Usage: scripts/study.sh [ROW...]
-#   ROW: walk run run_heavy_left_hip jump_hop run_paper (default: all five, in this order).
+#   ROW: walk run run_heavy_left_hip jump_hop jump_hop_repaired run_paper (default: all six,
+#   in this order).
 #   Each row trains data/runs/<row>.toml into runs/<row>/ with the trainer's progress bar; a
 #   row whose folder exists is resumed (`trainer --resume`), so an interrupted study goes
 #   on where it stopped, and a finished row only re-evaluates and re-ships. On the 2-core
-#   development machine the rows take about 1, 2.2, 1.5, 1.1 and 2.2 hours.
+#   development machine the rows take about 1, 2.2, 1.5, 1.1, 1.1 and 2.2 hours.
 #   scripts/study.sh --figures   renders the figures from data/study only.
 # Environment: STUDY_RUNS (default runs) is where the run folders go.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-all=(walk run run_heavy_left_hip jump_hop run_paper)
+all=(walk run run_heavy_left_hip jump_hop jump_hop_repaired run_paper)
 runs=${STUDY_RUNS:-runs}
 case "${1:-}" in
   -h|--help) awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; exit 0 ;;

@@ -19,6 +19,7 @@ ROWS = [
     ("run", "run", 60.1e6, 0.915),
     ("run_heavy_left_hip", "run, heavy left hip", 40.3e6, 0.783),
     ("jump_hop", "jump hop", 30e6, 0.620),
+    ("jump_hop_repaired", "jump hop, repaired clip (beyond the study)", None, 0.620),
     ("run_paper", "run, DeepMimic's settings (budget-limited)", 60.1e6, 0.915),
 ]
 

@@ -75,9 +75,11 @@ fn every_extracted_clip_parses_and_samples() {
         return;
     }
     // scripts/setup-data.sh extracts the 15 humanoid clips of the pybullet 3.2.7 wheel, and
-    // the study's jump-hop clip is committed beside them (data/motions/README.md).
-    assert_eq!(clips.len(), 16, "{clips:?}");
+    // the study's jump-hop clip and its repair are committed beside them
+    // (data/motions/README.md).
+    assert_eq!(clips.len(), 17, "{clips:?}");
     assert!(clips.iter().any(|p| p.ends_with("jump_hop.txt")));
+    assert!(clips.iter().any(|p| p.ends_with("jump_hop_repaired.txt")));
     let c = humanoid();
     for path in &clips {
         sample_everywhere(path, &c);

@@ -14,6 +14,10 @@ use crate::kinematics::Kinematics;
 use crate::math::Transform;
 use crate::pose::Pose;
 
+/// Gravity (m/s²), DeepMimic's value: the simulation's, and the one by which a clip's flight
+/// is judged ballistic ([`crate::hop_repair`]).
+pub const GRAVITY_M_PER_S2: f32 = 9.8;
+
 /// Clearance (m) above which a character counts as airborne: 2 cm, above the few millimetres
 /// by which resting simulated feet or retargeted clip feet sit off the ground, and below the
 /// height a foot clears in a hop.
@@ -100,20 +104,62 @@ impl FlightMeter {
 
 /// The clip's own flight over one cycle, sampled at [`FLIGHT_SAMPLE_HZ`].
 pub fn clip_flight(character: &Character, clip: &MotionClip) -> Result<Flight> {
+    let track = clip_flight_track(character, clip)?;
+    let mut meter = FlightMeter::new(character, 1.0 / FLIGHT_SAMPLE_HZ);
+    for s in &track {
+        meter.add(s.lowest_point_m, s.root_height_m);
+    }
+    Ok(meter.flight(clip.duration_secs()))
+}
+
+/// One sample of [`clip_flight_track`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct FlightSample {
+    /// Clip time (s).
+    pub time_secs: f64,
+    /// Root joint height (m).
+    pub root_height_m: f32,
+    /// Whole-body centre-of-mass height (m).
+    pub com_height_m: f32,
+    /// The lowest point of every body's shape (m).
+    pub lowest_point_m: f32,
+    /// The body that holds the lowest point.
+    pub lowest_body: usize,
+    /// Whether the sample counts as airborne ([`AIRBORNE_CLEARANCE_M`]).
+    pub airborne: bool,
+}
+
+/// The clip's root, centre-of-mass and lowest-point heights over one cycle, sampled at
+/// [`FLIGHT_SAMPLE_HZ`]: what `trainer inspect-motion --frames` prints.
+pub fn clip_flight_track(character: &Character, clip: &MotionClip) -> Result<Vec<FlightSample>> {
     clip.check_layout(character)?;
     let dt_secs = 1.0 / FLIGHT_SAMPLE_HZ;
-    let duration_secs = clip.duration_secs();
-    let n = ((duration_secs * FLIGHT_SAMPLE_HZ).round() as usize).max(1);
-    let mut meter = FlightMeter::new(character, dt_secs);
+    let n = ((clip.duration_secs() * FLIGHT_SAMPLE_HZ).round() as usize).max(1);
     let mut k = Kinematics::new(character);
     let mut pose = Pose::rest(character);
+    let mut track = Vec::with_capacity(n);
     for i in 0..n {
-        clip.sample_pose_into(i as f64 * dt_secs, &mut pose);
+        let time_secs = i as f64 * dt_secs;
+        clip.sample_pose_into(time_secs, &mut pose);
         k.compute(character, &pose);
-        meter.add(
-            k.lowest_y(character, 0..character.num_joints()),
-            pose.root_pos_m.y,
-        );
+        let (lowest_body, lowest_point_m) = character
+            .bodies
+            .iter()
+            .zip(&k.world_from_body)
+            .map(|(b, t)| b.shape.lowest_y(t))
+            .enumerate()
+            .fold(
+                (0, f32::INFINITY),
+                |best, (j, y)| if y < best.1 { (j, y) } else { best },
+            );
+        track.push(FlightSample {
+            time_secs,
+            root_height_m: pose.root_pos_m.y,
+            com_height_m: k.com_m(character).y,
+            lowest_point_m,
+            lowest_body,
+            airborne: lowest_point_m > AIRBORNE_CLEARANCE_M,
+        });
     }
-    Ok(meter.flight(duration_secs))
+    Ok(track)
 }

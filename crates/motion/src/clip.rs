@@ -321,24 +321,8 @@ impl MotionClip {
             out.root_pos_m += self.cycle_delta_m() * cycles as f32;
             return;
         }
-        out.root_pos_m =
-            a.root_pos_m.lerp(b.root_pos_m, alpha) + self.cycle_delta_m() * cycles as f32;
-        out.root_rot = a.root_rot.slerp(b.root_rot, alpha);
-        out.joints.clear();
-        out.joints.extend(
-            a.joints
-                .iter()
-                .zip(&b.joints)
-                .map(|(ja, jb)| match (*ja, *jb) {
-                    (JointCoord::Rotation(qa), JointCoord::Rotation(qb)) => {
-                        JointCoord::Rotation(qa.slerp(qb, alpha))
-                    }
-                    (JointCoord::Angle(x), JointCoord::Angle(y)) => {
-                        JointCoord::Angle(x + (y - x) * alpha)
-                    }
-                    (c, _) => c,
-                }),
-        );
+        out.interpolate_from(a, b, alpha);
+        out.root_pos_m += self.cycle_delta_m() * cycles as f32;
     }
 
     /// The pose at `t_secs`.

@@ -8,7 +8,8 @@
 //!   as DeepMimic does ([`MotionClip`]), with filtered reference velocities ([`velocity`]).
 //! - Forward kinematics of poses and velocities ([`Kinematics`]), mirroring ([`mirror`]).
 //! - Parses BVH ([`bvh`]) and retargets BVH takes onto a character ([`retarget`]), with a quality
-//!   report, and inspects clips ([`inspect`]).
+//!   report, inspects clips ([`inspect`], [`airborne`]) and repairs a hop whose cycle is
+//!   incomplete ([`hop_repair`]).
 //!
 //! # What this crate does not do
 //! No physics, no learning, no rendering: it depends on glam, serde and thiserror only.
@@ -24,6 +25,7 @@ pub mod character_toml;
 pub mod clip;
 pub mod deepmimic;
 pub mod error;
+pub mod hop_repair;
 pub mod inspect;
 pub mod kinematics;
 pub mod math;

@@ -95,6 +95,29 @@ impl Pose {
                 .collect(),
         }
     }
+
+    /// Sets `self` to the pose between `a` (at `alpha` = 0) and `b` (at 1): root position
+    /// lerped, root and spherical-joint rotations slerped, revolute angles lerped. `a` and `b`
+    /// must have the same layout.
+    pub fn interpolate_from(&mut self, a: &Self, b: &Self, alpha: f32) {
+        self.root_pos_m = a.root_pos_m.lerp(b.root_pos_m, alpha);
+        self.root_rot = a.root_rot.slerp(b.root_rot, alpha);
+        self.joints.clear();
+        self.joints.extend(
+            a.joints
+                .iter()
+                .zip(&b.joints)
+                .map(|(ja, jb)| match (*ja, *jb) {
+                    (JointCoord::Rotation(qa), JointCoord::Rotation(qb)) => {
+                        JointCoord::Rotation(qa.slerp(qb, alpha))
+                    }
+                    (JointCoord::Angle(x), JointCoord::Angle(y)) => {
+                        JointCoord::Angle(x + (y - x) * alpha)
+                    }
+                    (c, _) => c,
+                }),
+        );
+    }
 }
 
 /// The velocity of a full character pose.

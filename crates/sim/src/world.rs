@@ -27,8 +27,8 @@ use crate::error::{Error, Result};
 use crate::pd::{self, JointTarget};
 use crate::state::CharState;
 
-/// Gravity (m/s²), DeepMimic's value.
-pub const GRAVITY_M_PER_S2: f32 = 9.8;
+/// Gravity (m/s²), DeepMimic's value; defined with the clip tools that assume it.
+pub use motion::airborne::GRAVITY_M_PER_S2;
 
 /// A body counts as touching the ground when a contact point is this close (m), as Bullet's
 /// contact manager in DeepMimic.

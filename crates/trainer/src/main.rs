@@ -1,5 +1,5 @@
 //! `trainer`: the deepmimic-rs command line. It trains a character to imitate a clip
-//! (`trainer run.toml`), evaluates checkpoints, imports BVH takes and inspects clips.
+//! (`trainer run.toml`), evaluates checkpoints, imports BVH takes, inspects clips and repairs them.
 
 mod adapter;
 mod config;
@@ -10,6 +10,7 @@ mod inspect_motion;
 mod paths;
 mod plot;
 mod png;
+mod repair_motion;
 mod train;
 
 use std::path::PathBuf;
@@ -59,6 +60,9 @@ enum Command {
     /// loop closure (with a warning when it is not a complete cycle), foot penetration and the
     /// fastest joints.
     InspectMotion(inspect_motion::Args),
+    /// Repair a hop clip whose cycle is incomplete: play it at the speed gravity implies, make
+    /// its flight ballistic, land it and blend it back into its first frame (docs/STUDY.md).
+    RepairMotion(repair_motion::Args),
     /// Evaluate a checkpoint with the test protocol: normalized return, episode length,
     /// falls, success rate and MPJPE (deterministic policy, plain-Rust forward).
     Eval(eval_cmd::Args),
@@ -72,6 +76,7 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Some(Command::ImportBvh(args)) => import_bvh::run(&args),
         Some(Command::InspectMotion(args)) => inspect_motion::run(&args),
+        Some(Command::RepairMotion(args)) => repair_motion::run(&args),
         Some(Command::Eval(args)) => eval_cmd::run(&args),
         Some(Command::Plot(args)) => plot::run(&args),
         None if cli.check => train::check(cli.config.as_deref(), &cli.set),

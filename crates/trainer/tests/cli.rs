@@ -25,7 +25,9 @@ fn help_lists_the_commands() {
     let (ok, stdout, _) = trainer(&["--help"]);
     assert!(ok);
     assert!(
-        stdout.contains("import-bvh") && stdout.contains("inspect-motion"),
+        stdout.contains("import-bvh")
+            && stdout.contains("inspect-motion")
+            && stdout.contains("repair-motion"),
         "{stdout}"
     );
     let (ok, stdout, _) = trainer(&["import-bvh", "--help"]);
@@ -64,6 +66,47 @@ fn inspect_motion_warns_about_the_incomplete_jump_hop_cycle() {
         stdout.contains("right_ankle") && stdout.contains("fastest joints"),
         "{stdout}"
     );
+}
+
+#[test]
+fn repair_motion_closes_the_jump_hop_and_refuses_a_walk() {
+    let hop = repo().join("data/motions/jump_hop.txt");
+    let out = std::env::temp_dir().join(format!("dm-repair-{}.txt", std::process::id()));
+    let (ok, stdout, stderr) = trainer(&[
+        "repair-motion",
+        hop.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    // docs/STUDY.md: a 0.256 m rise in 0.80 s against a ballistic 0.229 s gives x3.50; the
+    // repaired clip closes (no warning in the report of the written clip).
+    assert!(stdout.contains("x3.50 from gravity"), "{stdout}");
+    assert!(!stdout.contains("WARNING"), "{stdout}");
+    let (ok, stdout, stderr) = trainer(&["inspect-motion", out.to_str().unwrap(), "--frames"]);
+    assert!(ok, "{stderr}");
+    // 0.862 s at 30 Hz: 26 samples, each a line with its time.
+    assert!(stdout.contains("  0.833  "), "{stdout}");
+    assert!(stdout.contains("lowest_body"), "{stdout}");
+    std::fs::remove_file(&out).unwrap();
+    // A clip that never leaves the ground has no flight to repair: an error naming the file.
+    let walk = repo().join("data/motions/humanoid3d_walk.txt");
+    if !walk.is_file() {
+        println!("SKIP the walk half: {} is absent", walk.display());
+        return;
+    }
+    let (ok, _, stderr) = trainer(&[
+        "repair-motion",
+        walk.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(
+        stderr.contains("humanoid3d_walk.txt") && stderr.contains("no frame is airborne"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
 }
 
 #[test]

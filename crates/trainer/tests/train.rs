@@ -209,8 +209,9 @@ fn every_shipped_run_config_checks() {
             n += 1;
         }
     }
-    // walk, walk_paper, run, run_heavy_left_hip, jump_hop, run_paper, jump, smoke.
-    assert!(n >= 8, "only {n} run configs");
+    // walk, walk_paper, run, run_heavy_left_hip, jump_hop, jump_hop_repaired, run_paper,
+    // jump, smoke.
+    assert!(n >= 9, "only {n} run configs");
 }
 
 #[test]

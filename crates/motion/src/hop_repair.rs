@@ -1,0 +1,429 @@
+//! Repairing a hop clip whose cycle is incomplete and whose flight is not ballistic: the
+//! study's jump hop, estimated from video, rises and falls about 3.5 times slower than gravity
+//! allows and ends in the air, before the landing (`trainer inspect-motion --frames` shows it).
+//! A simulated character cannot follow such a flight, and the study's never left the ground.
+//!
+//! The repair, in three steps (docs/STUDY.md, "Point 8"):
+//! 1. **Playback speed from gravity.** From the take-off (the last frame on the ground before
+//!    the clip's longest flight) to the apex (the flight's highest centre of mass) the centre
+//!    of mass rises Δh in T seconds of clip time; a ballistic rise of Δh takes √(2Δh/g). The
+//!    clip plays `speed = T / √(2Δh/g)` times too slowly, and every frame duration is divided
+//!    by it (the reference-velocity filter's cutoff is multiplied by it, so the velocities are
+//!    those of the original, time-scaled).
+//! 2. **A ballistic flight.** From the take-off on, each frame's root is moved so that the
+//!    centre of mass follows a parabola under g: vertically through the take-off height with
+//!    the speed that reaches the clip's apex height, horizontally on a straight line at the
+//!    flight's mean speed. The pose about the centre of mass is the clip's. The flight ends
+//!    when the lowest point reaches the ground; if the clip ends first, its last pose falls on
+//!    along the parabola until it lands. Clip frames after the landing are dropped.
+//! 3. **A stance.** From the landing pose the clip blends into its own first frame over
+//!    `transition_secs`: every coordinate follows a cubic Hermite curve from the landing's
+//!    value and velocity to the first frame's (rotations in rotation-vector form), so that
+//!    velocities are continuous at both seams; the root height keeps the lowest point on the
+//!    ground. The last frame is the first frame moved forward, so the clip closes into a
+//!    complete cycle.
+
+use glam::{Quat, Vec3};
+
+use crate::airborne::{AIRBORNE_CLEARANCE_M, GRAVITY_M_PER_S2};
+use crate::character::Character;
+use crate::clip::{LoopMode, MotionClip};
+use crate::error::{Error, Result};
+use crate::kinematics::Kinematics;
+use crate::math::{quat_to_rotvec, rotvec_to_quat};
+use crate::pose::{JointCoord, JointRate, Pose, PoseVel};
+
+/// Default duration of the stance blend (s, in the repaired clip's time): about the ground
+/// contact of a running hop.
+pub const DEFAULT_TRANSITION_SECS: f64 = 0.3;
+
+/// The smallest centre-of-mass rise (m) that counts as a flight to repair.
+pub const MIN_RISE_M: f32 = 0.01;
+
+/// Options of [`repair_hop`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HopRepairOptions {
+    /// Playback speed-up; `None`: the one gravity implies (step 1).
+    pub speed: Option<f64>,
+    /// Duration of the stance blend (s, in the repaired clip's time).
+    pub transition_secs: f64,
+}
+
+impl Default for HopRepairOptions {
+    fn default() -> Self {
+        Self {
+            speed: None,
+            transition_secs: DEFAULT_TRANSITION_SECS,
+        }
+    }
+}
+
+/// A repaired clip and what the repair found and did.
+#[derive(Clone, Debug)]
+pub struct HopRepair {
+    /// The repaired clip (loop `wrap`).
+    pub clip: MotionClip,
+    /// The take-off frame of the original clip.
+    pub take_off_frame: usize,
+    /// The apex frame of the original clip.
+    pub apex_frame: usize,
+    /// Centre-of-mass rise from take-off to apex (m).
+    pub rise_m: f32,
+    /// Clip time from take-off to apex (s, original clip).
+    pub rise_clip_secs: f64,
+    /// The speed-up gravity implies (step 1).
+    pub gravity_speed: f64,
+    /// The speed-up used.
+    pub speed: f64,
+    /// Time from take-off to landing in the repaired clip (s).
+    pub flight_secs: f64,
+    /// How long the last pose fell on after the clip's end (s; 0 when the clip lands).
+    pub fall_after_end_secs: f64,
+    /// Frames of the original clip after the landing, dropped.
+    pub dropped_frames: usize,
+}
+
+/// Repairs `clip` (see the module documentation). `source` names the clip in errors.
+pub fn repair_hop(
+    character: &Character,
+    clip: &MotionClip,
+    opts: &HopRepairOptions,
+    source: &str,
+) -> Result<HopRepair> {
+    clip.check_layout(character)?;
+    if !(opts.transition_secs.is_finite() && opts.transition_secs > 0.0) {
+        return Err(Error::invalid(
+            source,
+            "transition",
+            format!(
+                "expected a positive stance duration (s), found {}",
+                opts.transition_secs
+            ),
+        ));
+    }
+    if let Some(s) = opts.speed
+        && !(s.is_finite() && s > 0.0)
+    {
+        return Err(Error::invalid(
+            source,
+            "speed",
+            format!("expected a positive playback speed-up, found {s}"),
+        ));
+    }
+    let frames = clip.frames();
+    let n = frames.len();
+    let starts = clip.frame_start_secs();
+    let mut k = Kinematics::new(character);
+    let mut com = Vec::with_capacity(n);
+    let mut lowest = Vec::with_capacity(n);
+    for f in frames {
+        k.compute(character, f);
+        com.push(k.com_m(character));
+        lowest.push(k.lowest_y(character, 0..character.num_joints()));
+    }
+
+    // Step 1: the flight, its take-off and apex, and the speed gravity implies.
+    let (run_start, run_end) = longest_run(&lowest, |y| y > AIRBORNE_CLEARANCE_M).ok_or_else(|| {
+        Error::invalid(
+            source,
+            "Frames",
+            format!(
+                "no frame is airborne (every frame has a body within {AIRBORNE_CLEARANCE_M} m of the ground): there is no flight to repair"
+            ),
+        )
+    })?;
+    let take_off = run_start.checked_sub(1).ok_or_else(|| {
+        Error::invalid(
+            source,
+            "Frames",
+            "the clip starts in the air: the repair needs the take-off, a frame on the ground before the flight",
+        )
+    })?;
+    let apex = (run_start..=run_end)
+        .max_by(|&a, &b| com[a].y.total_cmp(&com[b].y))
+        .unwrap_or(run_start);
+    let rise_m = com[apex].y - com[take_off].y;
+    if rise_m < MIN_RISE_M {
+        return Err(Error::invalid(
+            source,
+            "Frames",
+            format!(
+                "the centre of mass rises {rise_m:.3} m in the flight (frames {run_start}-{run_end}), less than {MIN_RISE_M} m: not a hop"
+            ),
+        ));
+    }
+    let g = f64::from(GRAVITY_M_PER_S2);
+    let rise_clip_secs = starts[apex] - starts[take_off];
+    let gravity_speed = rise_clip_secs / (2.0 * f64::from(rise_m) / g).sqrt();
+    let speed = opts.speed.unwrap_or(gravity_speed);
+    let time = |i: usize| starts[i] / speed;
+    let step_secs = clip.duration_secs() / (n - 1) as f64 / speed;
+
+    // Step 2: the ballistic flight, in the repaired clip's time τ since take-off.
+    let v_up = (2.0 * g * f64::from(rise_m)).sqrt();
+    let height = |tau: f64| f64::from(com[take_off].y) + v_up * tau - 0.5 * g * tau * tau;
+    let flight_end = run_end.max(take_off + 1);
+    let horizontal_m_per_s =
+        (com[flight_end] - com[take_off]) / (time(flight_end) - time(take_off)) as f32;
+    let com_at = |tau: f64| {
+        let h = com[take_off] + horizontal_m_per_s * tau as f32;
+        Vec3::new(h.x, height(tau) as f32, h.z)
+    };
+    let mut out: Vec<Pose> = frames[..=take_off].to_vec();
+    let mut times: Vec<f64> = (0..=take_off).map(time).collect();
+    let mut landed_at = None;
+    for i in take_off + 1..n {
+        let tau = time(i) - time(take_off);
+        let mut shift = com_at(tau) - com[i];
+        let low = lowest[i] + shift.y;
+        let mut pose = frames[i].clone();
+        if low <= 0.0 {
+            shift.y -= low;
+            pose.root_pos_m += shift;
+            out.push(pose);
+            times.push(time(i));
+            landed_at = Some(i);
+            break;
+        }
+        pose.root_pos_m += shift;
+        out.push(pose);
+        times.push(time(i));
+    }
+    let (dropped_frames, fall_after_end_secs) = match landed_at {
+        Some(i) => (n - 1 - i, 0.0),
+        None => {
+            // The clip ends in the air: its last pose falls on until its lowest point lands,
+            // when the centre of mass is at `landing_com_m` (its height above that point).
+            let last = n - 1;
+            let landing_com_m = f64::from(com[last].y - lowest[last]);
+            let apex_m = f64::from(com[take_off].y + rise_m);
+            let tau_end = time(last) - time(take_off);
+            let tau_land = (v_up + (2.0 * g * (apex_m - landing_com_m).max(0.0)).sqrt()) / g;
+            let fall_secs = tau_land - tau_end;
+            if fall_secs > 0.0 {
+                let steps = (fall_secs / step_secs).ceil().max(1.0) as usize;
+                for s in 1..=steps {
+                    let tau = tau_end + fall_secs * s as f64 / steps as f64;
+                    let mut shift = com_at(tau) - com[last];
+                    if s == steps {
+                        // Exactly on the ground, whatever the rounding.
+                        shift.y = -lowest[last];
+                    }
+                    let mut pose = frames[last].clone();
+                    pose.root_pos_m += shift;
+                    out.push(pose);
+                    times.push(time(take_off) + tau);
+                }
+            }
+            (0, fall_secs.max(0.0))
+        }
+    };
+    let landing_secs = times[times.len() - 1];
+    let flight_secs = landing_secs - time(take_off);
+
+    // Step 3: the stance, from the landing pose into the first frame moved forward, every
+    // coordinate on a cubic Hermite curve so that velocities are continuous at both seams.
+    let landing = out[out.len() - 1].clone();
+    let mut landing_vel = match landed_at {
+        Some(i) => scaled_vel(&clip.frame_vels()[i], speed),
+        // A rigid fall: only the root moves.
+        None => PoseVel {
+            root_ang_rad_per_s: Vec3::ZERO,
+            joints: clip.frame_vels()[0]
+                .joints
+                .iter()
+                .map(|r| match r {
+                    JointRate::Angular(_) => JointRate::Angular(Vec3::ZERO),
+                    JointRate::Angle(_) => JointRate::Angle(0.0),
+                    JointRate::None => JointRate::None,
+                })
+                .collect(),
+            ..clip.frame_vels()[0].clone()
+        },
+    };
+    landing_vel.root_lin_m_per_s = Vec3::new(horizontal_m_per_s.x, 0.0, horizontal_m_per_s.z);
+    let mut first_vel = scaled_vel(&clip.frame_vels()[0], speed);
+    first_vel.root_lin_m_per_s.y = 0.0;
+    let first = &frames[0];
+    let t_secs = opts.transition_secs as f32;
+    let mut end = first.clone();
+    let end_xz = landing.root_pos_m
+        + (landing_vel.root_lin_m_per_s + first_vel.root_lin_m_per_s) * (0.5 * t_secs);
+    end.root_pos_m = Vec3::new(end_xz.x, first.root_pos_m.y, end_xz.z);
+    let steps = (opts.transition_secs / step_secs).ceil().max(2.0) as usize;
+    for s in 1..=steps {
+        let u = s as f32 / steps as f32;
+        let pose = if s == steps {
+            end.clone()
+        } else {
+            let mut pose = hermite_pose(&landing, &landing_vel, &end, &first_vel, t_secs, u);
+            k.compute(character, &pose);
+            let low = k.lowest_y(character, 0..character.num_joints());
+            // On the ground, easing into the first frame's own clearance.
+            let w = u * u * (3.0 - 2.0 * u);
+            pose.root_pos_m.y += -low + w * lowest[0];
+            pose
+        };
+        out.push(pose);
+        times.push(landing_secs + opts.transition_secs * f64::from(u));
+    }
+
+    let mut dts: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    dts.push(dts.last().copied().unwrap_or(step_secs));
+    let repaired = MotionClip::new(
+        source,
+        LoopMode::Wrap,
+        out,
+        dts,
+        clip.vel_filter_cutoff_hz() * speed,
+    )?
+    .with_joint_lists(clip.joint_lists().cloned())
+    .with_cycle_sync(clip.cycle_sync());
+    Ok(HopRepair {
+        clip: repaired,
+        take_off_frame: take_off,
+        apex_frame: apex,
+        rise_m,
+        rise_clip_secs,
+        gravity_speed,
+        speed,
+        flight_secs,
+        fall_after_end_secs,
+        dropped_frames,
+    })
+}
+
+/// The longest run of consecutive indices whose value satisfies `pred` (first and last
+/// index); the earliest of equally long runs.
+fn longest_run(values: &[f32], pred: impl Fn(f32) -> bool) -> Option<(usize, usize)> {
+    let mut best: Option<(usize, usize)> = None;
+    let mut start = None;
+    for (i, &v) in values.iter().enumerate() {
+        match (pred(v), start) {
+            (true, None) => start = Some(i),
+            (false, Some(s)) => {
+                best = longer(best, (s, i - 1));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(s) = start {
+        best = longer(best, (s, values.len() - 1));
+    }
+    best
+}
+
+fn longer(best: Option<(usize, usize)>, run: (usize, usize)) -> Option<(usize, usize)> {
+    match best {
+        Some(b) if b.1 - b.0 >= run.1 - run.0 => Some(b),
+        _ => Some(run),
+    }
+}
+
+/// A clip velocity in the repaired clip's time (`speed` times faster).
+fn scaled_vel(vel: &PoseVel, speed: f64) -> PoseVel {
+    let s = speed as f32;
+    PoseVel {
+        root_lin_m_per_s: vel.root_lin_m_per_s * s,
+        root_ang_rad_per_s: vel.root_ang_rad_per_s * s,
+        joints: vel
+            .joints
+            .iter()
+            .map(|r| match *r {
+                JointRate::Angular(w) => JointRate::Angular(w * s),
+                JointRate::Angle(a) => JointRate::Angle(a * s),
+                JointRate::None => JointRate::None,
+            })
+            .collect(),
+    }
+}
+
+/// The pose at `u` ∈ [0, 1] on the Hermite curve from `a` (moving with `va`) to `b` (moving
+/// with `vb`) over `t_secs`: positions and angles directly, rotations in the rotation vector
+/// of `a⁻¹·q`, with each end's angular velocity (in the joint's own frame; the root's world
+/// velocity turned into its own) as that end's tangent.
+fn hermite_pose(a: &Pose, va: &PoseVel, b: &Pose, vb: &PoseVel, t_secs: f32, u: f32) -> Pose {
+    let rot = |qa: Quat, wa: Vec3, qb: Quat, wb: Vec3| {
+        let delta = quat_to_rotvec(qa.conjugate() * qb);
+        qa * rotvec_to_quat(hermite(Vec3::ZERO, wa * t_secs, delta, wb * t_secs, u))
+    };
+    let root_rot = rot(
+        a.root_rot,
+        a.root_rot.conjugate() * va.root_ang_rad_per_s,
+        b.root_rot,
+        b.root_rot.conjugate() * vb.root_ang_rad_per_s,
+    );
+    let joints = a
+        .joints
+        .iter()
+        .zip(&b.joints)
+        .zip(va.joints.iter().zip(&vb.joints))
+        .map(|((ca, cb), (ra, rb))| match (*ca, *cb) {
+            (JointCoord::Rotation(qa), JointCoord::Rotation(qb)) => {
+                JointCoord::Rotation(rot(qa, ra.local_ang_vel(), qb, rb.local_ang_vel()))
+            }
+            (JointCoord::Angle(x), JointCoord::Angle(y)) => {
+                let rate = |r: &JointRate| match *r {
+                    JointRate::Angle(v) => v,
+                    _ => 0.0,
+                };
+                let h = hermite(
+                    Vec3::splat(x),
+                    Vec3::splat(rate(ra) * t_secs),
+                    Vec3::splat(y),
+                    Vec3::splat(rate(rb) * t_secs),
+                    u,
+                );
+                JointCoord::Angle(h.x)
+            }
+            (c, _) => c,
+        })
+        .collect();
+    Pose {
+        root_pos_m: hermite(
+            a.root_pos_m,
+            va.root_lin_m_per_s * t_secs,
+            b.root_pos_m,
+            vb.root_lin_m_per_s * t_secs,
+            u,
+        ),
+        root_rot,
+        joints,
+    }
+}
+
+/// Cubic Hermite interpolation from `p0` (tangent `m0`) to `p1` (tangent `m1`) at `u` ∈ [0, 1].
+fn hermite(p0: Vec3, m0: Vec3, p1: Vec3, m1: Vec3, u: f32) -> Vec3 {
+    let (u2, u3) = (u * u, u * u * u);
+    p0 * (2.0 * u3 - 3.0 * u2 + 1.0)
+        + m0 * (u3 - 2.0 * u2 + u)
+        + p1 * (-2.0 * u3 + 3.0 * u2)
+        + m1 * (u3 - u2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn longest_run_finds_the_longest_stretch() {
+        let v = [0.0, 1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 0.0];
+        assert_eq!(longest_run(&v, |x| x > 0.5), Some((4, 6)));
+        assert_eq!(longest_run(&v[..3], |x| x > 0.5), Some((1, 2)));
+        assert_eq!(longest_run(&[0.0, 0.0], |x| x > 0.5), None);
+        assert_eq!(longest_run(&[1.0, 0.0, 1.0], |x| x > 0.5), Some((0, 0)));
+    }
+
+    #[test]
+    fn hermite_meets_its_ends_and_tangents() {
+        let (p0, p1) = (Vec3::ZERO, Vec3::X);
+        let (m0, m1) = (Vec3::X * 2.0, Vec3::ZERO);
+        assert!(hermite(p0, m0, p1, m1, 0.0).abs_diff_eq(p0, 1e-6));
+        assert!(hermite(p0, m0, p1, m1, 1.0).abs_diff_eq(p1, 1e-6));
+        // Finite-difference tangent at 0: (h(ε) − h(0)) / ε ≈ m0.
+        let eps = 1e-3;
+        let d = (hermite(p0, m0, p1, m1, eps) - p0) / eps;
+        assert!(d.abs_diff_eq(m0, 1e-2), "{d}");
+    }
+}

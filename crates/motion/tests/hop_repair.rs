@@ -1,0 +1,205 @@
+//! The hop repair (`motion::hop_repair`) against numbers worked out by hand: a synthetic hop
+//! under g / 1.5², whose speed-up is 1.5 by construction, and the study's jump hop, whose
+//! ballistic flight time follows from the heights `trainer inspect-motion --frames` prints.
+#![allow(clippy::unwrap_used, reason = "test code")]
+
+mod common;
+
+use motion::airborne::{GRAVITY_M_PER_S2, clip_flight_track, standing_root_height_m};
+use motion::hop_repair::{HopRepairOptions, repair_hop};
+use motion::inspect::loop_closure;
+use motion::{Character, Kinematics, LoopMode, MotionClip, Pose, deepmimic};
+
+const FPS: f64 = 60.0;
+/// The synthetic hop plays this many times too slowly: its gravity is g / SLOW².
+const SLOW: f64 = 1.5;
+
+/// The rest pose standing at x = 1 m/s · t: on the ground for frames 0-5, then a parabola under
+/// g / SLOW² whose apex comes 0.5 s after the take-off (frame 5) and which is back at the
+/// take-off height 1 s after it (frame 65), then on the ground again up to frame 70.
+fn slow_hop(c: &Character) -> MotionClip {
+    let stand = standing_root_height_m(c);
+    let g_clip = f64::from(GRAVITY_M_PER_S2) / (SLOW * SLOW);
+    let v_up = g_clip * 0.5;
+    let frames = (0..=70)
+        .map(|i| {
+            let t = i as f64 / FPS;
+            let tau = t - 5.0 / FPS;
+            let y = if (0.0..=1.0).contains(&tau) {
+                v_up * tau - 0.5 * g_clip * tau * tau
+            } else {
+                0.0
+            };
+            let mut p = Pose::rest(c);
+            p.root_pos_m = glam::Vec3::new(t as f32, stand + y as f32, 0.0);
+            p
+        })
+        .collect();
+    MotionClip::new("slow hop", LoopMode::Wrap, frames, vec![1.0 / FPS; 71], 6.0).unwrap()
+}
+
+fn com_and_lowest(c: &Character, clip: &MotionClip) -> Vec<(glam::Vec3, f32)> {
+    let mut k = Kinematics::new(c);
+    clip.frames()
+        .iter()
+        .map(|f| {
+            k.compute(c, f);
+            (k.com_m(c), k.lowest_y(c, 0..c.num_joints()))
+        })
+        .collect()
+}
+
+/// Second differences of the centre-of-mass height over frames `range` of a uniformly timed
+/// stretch: the vertical acceleration (m/s²).
+fn vertical_accels(
+    samples: &[(glam::Vec3, f32)],
+    dt_secs: f64,
+    range: std::ops::Range<usize>,
+) -> Vec<f64> {
+    range
+        .map(|i| {
+            let y = |j: usize| f64::from(samples[j].0.y);
+            (y(i + 1) - 2.0 * y(i) + y(i - 1)) / (dt_secs * dt_secs)
+        })
+        .collect()
+}
+
+#[test]
+fn slow_hop_plays_at_the_speed_gravity_implies() {
+    let c = common::humanoid();
+    let r = repair_hop(&c, &slow_hop(&c), &HopRepairOptions::default(), "slow hop").unwrap();
+    // By construction: gravity g / 1.5² means 1.5 times too slow, whichever frame counts
+    // as the take-off (the rise from any point of a parabola to its apex gives the same g).
+    assert!((r.gravity_speed - SLOW).abs() < 1e-3, "{r:?}");
+    assert_eq!(r.speed, r.gravity_speed);
+    assert_eq!(r.apex_frame, 35);
+    // The 1 s flight of the clip lasts 1/1.5 s repaired, within one repaired frame (1/90 s).
+    assert!(
+        (r.flight_secs - 1.0 / SLOW).abs() <= 1.0 / (FPS * SLOW) + 1e-6,
+        "{r:?}"
+    );
+    let repaired = &r.clip;
+    let dt = 1.0 / (FPS * SLOW);
+    assert!(
+        repaired.frame_dt_secs()[..60]
+            .iter()
+            .all(|d| (d - dt).abs() < 1e-9)
+    );
+    let s = com_and_lowest(&c, repaired);
+    // In the flight the centre of mass falls at g (m/s²).
+    let flight_end = r.take_off_frame + (r.flight_secs / dt).round() as usize;
+    for a in vertical_accels(&s, dt, r.take_off_frame + 2..flight_end - 1) {
+        assert!((a + f64::from(GRAVITY_M_PER_S2)).abs() < 0.05, "{a}");
+    }
+    // ... and moves forward at 1 m/s × 1.5, on a straight line.
+    for i in r.take_off_frame + 1..flight_end {
+        let vx = f64::from(s[i + 1].0.x - s[i].0.x) / dt;
+        assert!((vx - SLOW).abs() < 1e-3, "frame {i}: {vx}");
+    }
+    // The stance keeps the lowest point on the ground.
+    for (i, (_, low)) in s.iter().enumerate().skip(flight_end) {
+        assert!(low.abs() < 1e-3, "frame {i}: lowest point {low}");
+    }
+    // The cycle closes: the last frame is the first one moved forward.
+    let (first, last) = (
+        &repaired.frames()[0],
+        &repaired.frames()[repaired.num_frames() - 1],
+    );
+    assert_eq!(first.joints, last.joints);
+    assert_eq!(first.root_rot, last.root_rot);
+    assert_eq!(first.root_pos_m.y, last.root_pos_m.y);
+    let closure = loop_closure(&c, repaired).unwrap();
+    assert!(closure.is_complete_cycle(), "{closure:?}");
+}
+
+#[test]
+fn jump_hop_repair_is_ballistic_closes_and_matches_the_shipped_file() {
+    let c = common::humanoid();
+    let dir = common::repo_root().join("data/motions");
+    let clip = deepmimic::load_clip(&dir.join("jump_hop.txt"), &c).unwrap();
+    assert!(!loop_closure(&c, &clip).unwrap().is_complete_cycle());
+    let r = repair_hop(&c, &clip, &HopRepairOptions::default(), "jump_hop").unwrap();
+    // By hand from `trainer inspect-motion data/motions/jump_hop.txt --frames`: the centre of
+    // mass is 0.958 m high at take-off (0.167 s, the last sample on the ground), 1.215 m at the
+    // apex (0.967 s), and the last pose, 0.930 m high with its lowest point 0.108 m up, lands
+    // with its centre of mass at 0.822 m. Ballistic rise 0.257 m: √(2·0.257/9.8) = 0.229 s,
+    // so x3.49; the flight is (√(2·9.8·0.257) + √(2·9.8·(1.215 − 0.822))) / 9.8 = 0.512 s.
+    assert!((r.gravity_speed - 3.49).abs() < 0.05, "{r:?}");
+    assert!((r.flight_secs - 0.512).abs() < 0.01, "{r:?}");
+    let closure = loop_closure(&c, &r.clip).unwrap();
+    assert!(closure.is_complete_cycle(), "{closure:?}");
+    // In the flight the centre of mass falls at g.
+    let s = com_and_lowest(&c, &r.clip);
+    let dt = r.clip.frame_dt_secs()[r.take_off_frame + 1];
+    let flight_frames = (r.flight_secs / dt).floor() as usize;
+    let accels = vertical_accels(
+        &s,
+        dt,
+        r.take_off_frame + 2..r.take_off_frame + flight_frames - 1,
+    );
+    assert!(accels.len() > 80);
+    for a in accels {
+        assert!((a + f64::from(GRAVITY_M_PER_S2)).abs() < 0.5, "{a}");
+    }
+    // Airborne most of the flight (the feet clear 2 cm a little after take-off and before
+    // landing), never in the stance.
+    let track = clip_flight_track(&c, &r.clip).unwrap();
+    let airborne_secs = track.iter().filter(|s| s.airborne).count() as f64 / 30.0;
+    assert!(airborne_secs > 0.8 * r.flight_secs && airborne_secs <= r.flight_secs + 1.0 / 30.0);
+    // The shipped repaired clip is this one: `trainer repair-motion data/motions/jump_hop.txt
+    // --out data/motions/jump_hop_repaired.txt`.
+    let shipped = std::fs::read_to_string(dir.join("jump_hop_repaired.txt")).unwrap();
+    assert_eq!(
+        shipped,
+        deepmimic::clip_to_json_string(&r.clip, deepmimic::ClipFormat::Pretty),
+        "data/motions/jump_hop_repaired.txt is stale: regenerate it with trainer repair-motion"
+    );
+}
+
+#[test]
+fn clips_without_a_hop_are_refused_with_the_reason() {
+    let c = common::humanoid();
+    let stand = standing_root_height_m(&c);
+    let mut p = Pose::rest(&c);
+    p.root_pos_m.y = stand;
+    let standing = MotionClip::new(
+        "standing",
+        LoopMode::Wrap,
+        vec![p.clone(); 3],
+        vec![0.1; 3],
+        6.0,
+    )
+    .unwrap();
+    let err = repair_hop(&c, &standing, &HopRepairOptions::default(), "standing.txt")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("standing.txt") && err.contains("no frame is airborne"),
+        "{err}"
+    );
+    let mut up = p.clone();
+    up.root_pos_m.y += 0.5;
+    let in_air = MotionClip::new(
+        "in air",
+        LoopMode::Wrap,
+        vec![up, p.clone()],
+        vec![0.1; 2],
+        6.0,
+    )
+    .unwrap();
+    let err = repair_hop(&c, &in_air, &HopRepairOptions::default(), "in_air.txt")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("starts in the air"), "{err}");
+    let bad = HopRepairOptions {
+        transition_secs: 0.0,
+        ..HopRepairOptions::default()
+    };
+    let err = repair_hop(&c, &slow_hop(&c), &bad, "slow.txt")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("transition") && err.contains("positive"),
+        "{err}"
+    );
+}
