@@ -4,8 +4,10 @@
 #   2. scripts/setup-torch.sh: PyTorch 2.13.0 in .venv for tch (no-op when present)
 #   3. scripts/setup-viewer.sh: Mesa's software Vulkan driver and Xvfb for the viewer's render
 #      tests (apt-get; no-op when present)
-#   4. cargo test --workspace --locked, then one summary line "N passed, N failed"
-# Tests that need ../shared/data (beside this checkout) print SKIP and pass when it is absent.
+#   4. cargo test --workspace --locked, then one summary line "N passed, N failed, N skipped"
+#      and the reason for each skip
+# Tests that need ../shared/data (beside this checkout) print "SKIP <test>: <why>" and pass
+# when it is absent; the summary counts them (a test that skips only a part counts too).
 # Extra arguments go to cargo test (e.g. `scripts/test.sh -p motion`).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -18,8 +20,14 @@ if [ "$#" -eq 0 ]; then set -- --workspace; fi
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
 status=0
+# --nocapture so that each test's SKIP line reaches the log (cargo hides a passing test's
+# output otherwise).
+if printf '%s\n' "$@" | grep -qx -- '--'; then set -- "$@" --nocapture; else set -- "$@" -- --nocapture; fi
 cargo test --locked "$@" 2>&1 | tee "$log" || status=$?
+skips=$(grep -o 'SKIP .*' "$log" | sort -u || true)
 # cargo prints one "test result" line per test binary; add them up.
-awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i } }
-     END { printf "%d passed, %d failed\n", p, f }' "$log"
+awk -v skipped="$(printf '%s' "$skips" | grep -c . || true)" \
+  '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i } }
+   END { printf "%d passed, %d failed, %d skipped\n", p, f, skipped }' "$log"
+[ -z "$skips" ] || printf '%s\n' "$skips"
 exit "$status"

@@ -12,10 +12,9 @@ use motion::deepmimic::{self, ClipFormat};
 use motion::{JointCoord, JointRate, MotionClip};
 
 fn walk(test: &str) -> Option<(motion::Character, MotionClip)> {
-    let shared = common::shared_data(test)?;
+    let path = common::deepmimic_clip(test, "humanoid3d_walk.txt")?;
     let c = common::humanoid();
-    let clip =
-        deepmimic::load_clip(&shared.join("deepmimic/motions/humanoid3d_walk.txt"), &c).unwrap();
+    let clip = deepmimic::load_clip(&path, &c).unwrap();
     Some((c, clip))
 }
 
@@ -128,12 +127,12 @@ fn sampling_at_frame_times_returns_the_frames() {
 
 #[test]
 fn non_looping_clips_clamp() {
-    let Some(shared) = common::shared_data("non_looping_clips_clamp") else {
+    let Some(path) = common::deepmimic_clip("non_looping_clips_clamp", "humanoid3d_kick.txt")
+    else {
         return;
     };
     let c = common::humanoid();
-    let clip =
-        deepmimic::load_clip(&shared.join("deepmimic/motions/humanoid3d_kick.txt"), &c).unwrap();
+    let clip = deepmimic::load_clip(&path, &c).unwrap();
     let end = clip.duration_secs();
     assert_eq!(clip.sample_pose(end + 5.0), *clip.frames().last().unwrap());
     assert_eq!(clip.sample_pose(-1.0), clip.frames()[0]);
@@ -149,16 +148,18 @@ fn non_looping_clips_clamp() {
 
 #[test]
 fn writer_then_reader_gives_the_identical_clip() {
-    let Some(shared) = common::shared_data("writer_then_reader_gives_the_identical_clip") else {
-        return;
-    };
     let c = common::humanoid();
     for name in [
         "humanoid3d_walk.txt",
         "humanoid3d_run.txt",
         "humanoid3d_kick.txt",
     ] {
-        let clip = deepmimic::load_clip(&shared.join("deepmimic/motions").join(name), &c).unwrap();
+        let Some(path) =
+            common::deepmimic_clip("writer_then_reader_gives_the_identical_clip", name)
+        else {
+            return;
+        };
+        let clip = deepmimic::load_clip(&path, &c).unwrap();
         for format in [ClipFormat::Pretty, ClipFormat::Minified] {
             let text = deepmimic::clip_to_json_string(&clip, format);
             let back = deepmimic::parse_clip(&text, "written", &c).unwrap();

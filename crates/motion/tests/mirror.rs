@@ -10,12 +10,12 @@ use motion::{Kinematics, deepmimic, mirror};
 
 #[test]
 fn mirrored_walk_swaps_the_sides() {
-    let Some(shared) = common::shared_data("mirrored_walk_swaps_the_sides") else {
+    let Some(path) = common::deepmimic_clip("mirrored_walk_swaps_the_sides", "humanoid3d_walk.txt")
+    else {
         return;
     };
     let c = common::humanoid();
-    let clip =
-        deepmimic::load_clip(&shared.join("deepmimic/motions/humanoid3d_walk.txt"), &c).unwrap();
+    let clip = deepmimic::load_clip(&path, &c).unwrap();
     let m = mirror::mirror_clip(&c, &clip).unwrap();
     let (mut a, mut b) = (Kinematics::new(&c), Kinematics::new(&c));
     let flip = |v: glam::Vec3| glam::Vec3::new(v.x, v.y, -v.z);

@@ -104,6 +104,10 @@ pub struct UpdateStats {
     pub actor_lr: f64,
     /// Minibatch steps taken.
     pub steps: usize,
+    /// Samples left out of the update, summed over passes: a last minibatch of a pass under
+    /// half the minibatch size is skipped (a step on so few samples is mostly noise); 0
+    /// when the batch divides into minibatches.
+    pub dropped_samples: usize,
 }
 
 struct Net {
@@ -160,27 +164,26 @@ impl Net {
         out
     }
 
-    fn export(&self) -> policy::Mlp {
-        policy::Mlp {
-            layers: self
-                .layers
-                .iter()
-                .map(|l| {
-                    let w = l.ws.to_device(Device::Cpu).to_kind(Kind::Float);
-                    let size = w.size();
-                    policy::Linear {
-                        inputs: size[1] as usize,
-                        outputs: size[0] as usize,
-                        weight: Vec::<f32>::try_from(w.flatten(0, -1)).unwrap_or_default(),
-                        bias: l
-                            .bs
-                            .as_ref()
-                            .and_then(|b| Vec::<f32>::try_from(b.to_device(Device::Cpu)).ok())
-                            .unwrap_or_else(|| vec![0.0; size[0] as usize]),
-                    }
+    fn export(&self) -> Result<policy::Mlp> {
+        let layers = self
+            .layers
+            .iter()
+            .map(|l| {
+                let w = l.ws.to_device(Device::Cpu).to_kind(Kind::Float);
+                let size = w.size();
+                let bias = match &l.bs {
+                    Some(b) => Vec::<f32>::try_from(b.to_device(Device::Cpu).to_kind(Kind::Float))?,
+                    None => vec![0.0; size[0] as usize],
+                };
+                Ok(policy::Linear {
+                    inputs: size[1] as usize,
+                    outputs: size[0] as usize,
+                    weight: Vec::<f32>::try_from(w.flatten(0, -1))?,
+                    bias,
                 })
-                .collect(),
-        }
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(policy::Mlp { layers })
     }
 }
 
@@ -324,8 +327,10 @@ impl Agent {
     }
 
     /// The policy std in normalised units, per action dimension.
-    pub fn std(&self) -> Vec<f32> {
-        Vec::<f32>::try_from(self.log_std.exp().to_device(Device::Cpu)).unwrap_or_default()
+    pub fn std(&self) -> Result<Vec<f32>> {
+        Ok(Vec::<f32>::try_from(
+            self.log_std.exp().to_device(Device::Cpu),
+        )?)
     }
 
     /// Action means (normalised units, `rows × act_dim`) and values (`rows`) of `obs`.
@@ -428,10 +433,12 @@ impl Agent {
         let hi = Tensor::from_slice(&self.spaces.bound_high).to_device(self.device);
         let mb = self.cfg.minibatch.min(n);
         let (mut sum_actor, mut sum_critic, mut sum_bound, mut count) = (0.0, 0.0, 0.0, 0usize);
+        let mut dropped = 0usize;
         for _ in 0..self.cfg.passes {
             let perm = shuffle(n);
             for chunk in perm.chunks(mb) {
                 if chunk.len() < mb / 2 && count > 0 {
+                    dropped += chunk.len();
                     continue;
                 }
                 let idx = Tensor::from_slice(&chunk.iter().map(|&i| i as i64).collect::<Vec<_>>());
@@ -487,13 +494,15 @@ impl Agent {
         stats.approx_kl = kl;
         stats.clip_fraction = clipfrac;
         stats.steps = count;
+        stats.dropped_samples = dropped;
         if self.cfg.kl_target > 0.0 {
             if kl > 2.0 * self.cfg.kl_target {
                 self.actor_lr /= 1.5;
             } else if kl < 0.5 * self.cfg.kl_target {
                 self.actor_lr *= 1.5;
             }
-            self.actor_lr = self.actor_lr.clamp(1e-5, 1e-3);
+            let (lo, hi) = crate::config::ADAPTIVE_ACTOR_LR_RANGE;
+            self.actor_lr = self.actor_lr.clamp(lo, hi);
         }
         stats
     }
@@ -505,23 +514,23 @@ impl Agent {
         samples: u64,
         config_hash: &str,
         meta: BTreeMap<String, String>,
-    ) -> policy::Checkpoint {
+    ) -> Result<policy::Checkpoint> {
         let (m, s) = self.norm.mean_std();
-        policy::Checkpoint {
-            actor: self.actor.export(),
-            critic: self.critic.export(),
+        Ok(policy::Checkpoint {
+            actor: self.actor.export()?,
+            critic: self.critic.export()?,
             obs_mean: m,
             obs_std: s,
             action_offset: self.spaces.action_offset.clone(),
             action_scale: self.spaces.action_scale.clone(),
-            log_std: Vec::<f32>::try_from(self.log_std.to_device(Device::Cpu)).unwrap_or_default(),
+            log_std: Vec::<f32>::try_from(self.log_std.to_device(Device::Cpu))?,
             value_offset: self.value_offset as f32,
             value_scale: self.value_scale as f32,
             iteration,
             samples,
             config_hash: config_hash.to_string(),
             meta,
-        }
+        })
     }
 
     /// Saves everything needed to continue training exactly: weights, optimiser moments and

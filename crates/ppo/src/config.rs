@@ -14,6 +14,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 
+/// The range the adaptive learning rate (`kl_target` > 0) keeps the actor's rate in: after
+/// each update it is divided or multiplied by 1.5 and clamped to this range. A configured
+/// `actor_lr` outside it is refused rather than silently moved into it.
+pub const ADAPTIVE_ACTOR_LR_RANGE: (f64, f64) = (1e-5, 1e-3);
 /// A named set of PPO settings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -305,6 +309,17 @@ impl PpoConfig {
             }
         };
         positive("actor_lr", r.actor_lr)?;
+        let (lr_min, lr_max) = ADAPTIVE_ACTOR_LR_RANGE;
+        if r.kl_target > 0.0 && !(lr_min..=lr_max).contains(&r.actor_lr) {
+            return Err(Error::config(
+                "ppo.actor_lr",
+                format!(
+                    "{} is outside [{lr_min:e}, {lr_max:e}], the range the adaptive learning rate \
+                     (kl_target > 0) keeps it in; set it inside, or set kl_target = 0 for a fixed rate",
+                    r.actor_lr
+                ),
+            ));
+        }
         positive("critic_lr", r.critic_lr)?;
         positive("clip", r.clip)?;
         positive("adv_clip", r.adv_clip)?;

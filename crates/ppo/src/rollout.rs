@@ -138,16 +138,17 @@ impl Rollout {
     }
 
     /// Runs the policy in `env` for `steps` control steps. With probability
-    /// `exploration_rate` a step samples the Gaussian, otherwise it takes the mean.
+    /// `exploration_rate` a step samples the Gaussian, otherwise it takes the mean. Fails
+    /// only when libtorch cannot hand over the policy's std.
     pub fn collect(
         &mut self,
         agent: &Agent,
         env: &mut impl Env,
         exploration_rate: f64,
         rng: &mut impl Rng,
-    ) {
+    ) -> crate::Result<()> {
         let (n, d, a) = (self.envs, self.obs_dim, self.act_dim);
-        let std = agent.std();
+        let std = agent.std()?;
         self.episodes.clear();
         self.inference_secs = 0.0;
         self.env_secs = 0.0;
@@ -220,6 +221,7 @@ impl Rollout {
         let t0 = std::time::Instant::now();
         agent.values(env.obs(), n, &mut self.last_values);
         self.inference_secs += t0.elapsed().as_secs_f64();
+        Ok(())
     }
 
     /// GAE over the rollout and the PPO batch of its valid samples (those of discarded

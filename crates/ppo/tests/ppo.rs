@@ -162,7 +162,7 @@ fn learns_the_toy_task_to_its_known_return() {
     let mut rng = Pcg64Mcg::seed_from_u64(2);
     let before = test_reward(&agent);
     for _ in 0..60 {
-        rollout.collect(&agent, &mut env, 1.0, &mut rng);
+        rollout.collect(&agent, &mut env, 1.0, &mut rng).unwrap();
         let batch = rollout.to_batch(cfg.gamma, cfg.lambda);
         agent.norm.update(&batch.obs, batch.len());
         let mut shuffle_rng = Pcg64Mcg::seed_from_u64(3);
@@ -205,7 +205,7 @@ fn tch_and_plain_rust_forward_agree() {
     agent.refresh_norm();
     let (mut mean, mut val) = (vec![0.0; 36 * 4], vec![0.0; 4]);
     agent.act(&obs, 4, &mut mean, &mut val);
-    let ck = agent.to_checkpoint(1, 2, "h", BTreeMap::new());
+    let ck = agent.to_checkpoint(1, 2, "h", BTreeMap::new()).unwrap();
     let mut p = policy::Policy::new(ck);
     let mut worst = 0.0f32;
     for r in 0..4 {
@@ -232,7 +232,7 @@ fn saved_state_resumes_exactly() {
     let mut rollout = Rollout::new(cfg.steps_per_env, 16, 2, 1);
     let mut rng = Pcg64Mcg::seed_from_u64(8);
     let step = |agent: &mut Agent, env: &mut Toy, rollout: &mut Rollout, rng: &mut Pcg64Mcg| {
-        rollout.collect(agent, env, 1.0, rng);
+        rollout.collect(agent, env, 1.0, rng).unwrap();
         let batch = rollout.to_batch(0.95, 0.95);
         agent.norm.update(&batch.obs, batch.len());
         let mut srng = Pcg64Mcg::seed_from_u64(9);
@@ -290,4 +290,25 @@ fn cuda_device_is_used_when_present_and_refused_clearly_otherwise() {
     }
     let e = ppo::agent::device("tpu").unwrap_err().to_string();
     assert!(e.contains("ppo.device") && e.contains("tpu"), "{e}");
+}
+
+#[test]
+fn an_actor_lr_the_adaptive_rate_would_move_is_refused() {
+    // The fast preset adapts the rate (kl_target 0.01) within [1e-5, 1e-3]: 5e-6 would be
+    // raised to 1e-5 after the first update without a word, so it is an error naming the key.
+    let cfg = |lr: f64, kl: Option<f64>| PpoConfig {
+        preset: Preset::Fast,
+        actor_lr: Some(lr),
+        kl_target: kl,
+        ..PpoConfig::default()
+    };
+    let err = cfg(5e-6, None).resolve().unwrap_err().to_string();
+    assert!(
+        err.contains("ppo.actor_lr") && err.contains("[1e-5, 1e-3]") && err.contains("kl_target"),
+        "{err}"
+    );
+    assert!(cfg(2e-3, None).resolve().is_err());
+    // Inside the range, or with a fixed rate (kl_target = 0, as the paper preset), it stands.
+    assert_eq!(cfg(1e-5, None).resolve().unwrap().actor_lr, 1e-5);
+    assert_eq!(cfg(5e-6, Some(0.0)).resolve().unwrap().actor_lr, 5e-6);
 }

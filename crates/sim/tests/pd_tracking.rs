@@ -12,6 +12,12 @@ mod common;
 
 use sim::{PdMethod, SimConfig};
 
+/// How far over its limit a torque-limited method may end a step: the ratio of the
+/// end-of-step PD torque to the limit. The limit is applied to the torque of the pre-step
+/// error, so the end-of-step torque can be a little over it (measured 1.022 for
+/// `SpringLimited` in torque_limited_methods_stay_near_their_limits).
+const LIMIT_SLACK: f32 = 1.05;
+
 #[test]
 fn walk_tracking_error_matches_mujoco_at_1200_hz() {
     let Some(clip) = common::clip("walk_tracking_error_matches_mujoco_at_1200_hz", "walk") else {
@@ -35,15 +41,21 @@ fn walk_tracking_error_matches_mujoco_at_1200_hz() {
 
 #[test]
 fn torque_limited_methods_stay_near_their_limits() {
+    // The walk at full limits never asks for more than 0.38 of a joint's torque limit
+    // (measured), so the limits are cut to a tenth here: then the unlimited spring must exceed
+    // them (by construction: 0.38 of the limit becomes 3.8; 1.2% of its joint-steps are over)
+    // and the limited methods must not (measured: SpringLimited 1.022 at most, over on
+    // 0.008% of joint-steps; ExplicitPImplicitD 0.64).
     let Some(clip) = common::clip("torque_limited_methods_stay_near_their_limits", "walk") else {
         return;
     };
-    let c = common::humanoid();
-    for method in [
-        PdMethod::Spring,
-        PdMethod::SpringLimited,
-        PdMethod::ExplicitPImplicitD,
-    ] {
+    let mut c = common::humanoid();
+    for j in &mut c.joints {
+        if let Some(limit) = j.torque_limit_nm.as_mut() {
+            *limit *= 0.1;
+        }
+    }
+    let report = |method| {
         let cfg = SimConfig {
             sim_hz: 600.0,
             pd_method: method,
@@ -51,6 +63,21 @@ fn torque_limited_methods_stay_near_their_limits() {
         };
         let r = sim::tracking::track_pinned(&c, &clip, &cfg, 2.0).unwrap();
         println!("{method:?}: {r:?}");
+        r
+    };
+    let unlimited = report(PdMethod::Spring);
+    assert!(
+        unlimited.max_torque_ratio > 2.0 && unlimited.over_limit_fraction > 0.005,
+        "the cut limits do not bind: {unlimited:?}"
+    );
+    for method in [PdMethod::SpringLimited, PdMethod::ExplicitPImplicitD] {
+        let r = report(method);
+        assert!(
+            r.max_torque_ratio <= LIMIT_SLACK && r.over_limit_fraction <= 0.001,
+            "{method:?} exceeds its torque limits: {r:?}"
+        );
+        // Weaker joints track worse than the unlimited spring.
+        assert!(r.mean_err_rad > unlimited.mean_err_rad, "{method:?}: {r:?}");
     }
 }
 

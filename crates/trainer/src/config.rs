@@ -241,13 +241,13 @@ impl RunConfig {
     }
 
     /// A stable hash of the resolved configuration (FNV-1a of its TOML), for checkpoints.
-    pub fn hash(&self) -> String {
-        let text = toml::to_string(self).unwrap_or_default();
+    pub fn hash(&self) -> anyhow::Result<String> {
+        let text = toml::to_string(self)?;
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
         for b in text.bytes() {
             h ^= u64::from(b);
             h = h.wrapping_mul(0x0100_0000_01b3);
         }
-        format!("{h:016x}")
+        Ok(format!("{h:016x}"))
     }
 }

@@ -72,7 +72,7 @@ pub fn run(args: &Args) -> Result<()> {
         }
     };
     let episodes = args.episodes.unwrap_or(cfg.train.test_episodes).max(1);
-    let report = evaluate::evaluate(&Arc::clone(&model), episodes, args.seed, &mut act);
+    let report = evaluate::evaluate(&Arc::clone(&model), episodes, args.seed, &mut act)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
@@ -88,7 +88,10 @@ pub fn run(args: &Args) -> Result<()> {
             "episode length     {:.1} control steps",
             report.episode_len_mean
         );
-        println!("falls              {}", report.falls);
+        println!(
+            "falls              {}  ({} of them invalid: the simulation blew up)",
+            report.falls, report.invalid_episodes
+        );
         println!(
             "success rate       {:.3}  (no fall, mean body distance <= 0.5 m throughout)",
             report.success_rate

@@ -19,8 +19,11 @@ pub struct EvalReport {
     pub normalized_return: f64,
     /// Mean episode length (control steps).
     pub episode_len_mean: f64,
-    /// Episodes that ended in a fall.
+    /// Episodes that ended in a fall (invalid episodes included).
     pub falls: usize,
+    /// Episodes whose simulation became invalid (non-finite state or exploded velocities):
+    /// counted as falls, and here on their own.
+    pub invalid_episodes: usize,
     /// Fraction of episodes that neither fell nor strayed: mean body distance to the
     /// reference ≤ 0.5 m at every step (the PHC/UHC rule).
     pub success_rate: f64,
@@ -85,21 +88,27 @@ pub fn test_model(model: &EnvModel, secs: f64) -> sim::Result<Arc<EnvModel>> {
 pub type ActFn<'a> = dyn FnMut(&[f32], usize, &mut [f32]) + 'a;
 
 /// Runs `episodes` deterministic episodes; `act(obs, rows, actions)` writes physical actions
-/// for `rows` observations. Episodes run side by side in rayon threads in batches.
+/// for `rows` observations. Episodes run side by side in rayon threads in batches. An
+/// environment that cannot be built, or a clip the character cannot play, is an error: every
+/// episode asked for is run or none is.
 pub fn evaluate(
     model: &Arc<EnvModel>,
     episodes: usize,
     seed: u64,
     act: &mut ActFn<'_>,
-) -> EvalReport {
+) -> anyhow::Result<EvalReport> {
+    use anyhow::Context as _;
     use rayon::prelude::*;
     let (d, a) = (model.obs_dim(), model.act_dim());
     let steps_max = (model.episode.time_limit_secs * model.sim.control_hz)
         .round()
         .max(1.0);
-    let mut envs: Vec<ImitationEnv> = (0..episodes)
-        .filter_map(|i| ImitationEnv::new(model.clone(), sim::vec_env::env_seed(seed, i)).ok())
-        .collect();
+    let mut envs = (0..episodes)
+        .map(|i| {
+            ImitationEnv::new(model.clone(), sim::vec_env::env_seed(seed, i))
+                .with_context(|| format!("building test environment {i} of {episodes}"))
+        })
+        .collect::<anyhow::Result<Vec<ImitationEnv>>>()?;
     let n = envs.len();
     let mut obs = vec![0.0f32; n * d];
     envs.par_iter_mut()
@@ -110,6 +119,7 @@ pub fn evaluate(
     let mut ret = vec![0.0f64; n];
     let mut len = vec![0usize; n];
     let mut fell = vec![false; n];
+    let mut invalid = vec![false; n];
     let mut strayed = vec![false; n];
     let (mut err_g, mut err_l, mut err_n) = (0.0f64, 0.0f64, 0u64);
     let c = &model.character;
@@ -163,6 +173,7 @@ pub fn evaluate(
             if info.done != Done::Running {
                 active[i] = false;
                 fell[i] = matches!(info.done, Done::Fail | Done::Invalid);
+                invalid[i] = info.done == Done::Invalid;
             }
         }
     }
@@ -170,20 +181,21 @@ pub fn evaluate(
     let mean_return = ret.iter().sum::<f64>() / k;
     let cycle_secs = model.clip.duration_secs();
     let sim_flight = flight.flight(cycle_secs);
-    // A clip the character cannot hold (a bad layout) has no flight to compare with.
-    let clip_flight = motion::airborne::clip_flight(c, &model.clip).unwrap_or_default();
+    let clip_flight =
+        motion::airborne::clip_flight(c, &model.clip).context("measuring the clip's own flight")?;
     let standing_m = motion::airborne::standing_root_height_m(c);
     let peak_root_height_m = peak_root_m
         .iter()
         .map(|&y| f64::from(y - standing_m))
         .sum::<f64>()
         / k;
-    EvalReport {
+    Ok(EvalReport {
         episodes: n,
         mean_return,
         normalized_return: mean_return / steps_max,
         episode_len_mean: len.iter().sum::<usize>() as f64 / k,
         falls: fell.iter().filter(|x| **x).count(),
+        invalid_episodes: invalid.iter().filter(|x| **x).count(),
         success_rate: fell
             .iter()
             .zip(&strayed)
@@ -198,5 +210,5 @@ pub fn evaluate(
         clip_peak_root_height_m: clip_flight.peak_root_height_m,
         com_lateral_offset_m: lateral_sum / err_n.max(1) as f64,
         com_lateral_rms_m: (lateral_sq / err_n.max(1) as f64).sqrt(),
-    }
+    })
 }

@@ -208,7 +208,7 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
     let mut metrics = std::fs::OpenOptions::new()
         .append(true)
         .open(dir.metrics())?;
-    let hash = stored.hash();
+    let hash = stored.hash()?;
     let meta = BTreeMap::from([
         ("character".to_string(), model.character.name.clone()),
         (
@@ -261,7 +261,7 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
         // Seed the observation normaliser with one rollout before the first update
         // (DeepMimic's initial samples), so that the first update does not see raw inputs.
         let mut rng = Pcg64Mcg::seed_from_u64(iter_seed(seed, 0, 4));
-        rollout.collect(&agent, &mut envs, 1.0, &mut rng);
+        rollout.collect(&agent, &mut envs, 1.0, &mut rng)?;
         agent.norm.update(rollout.observations(), rollout.len());
         agent.refresh_norm();
         state.samples += rollout.len() as u64;
@@ -271,7 +271,7 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
     let wall_before = state.wall_secs;
     let mut last_test: Option<EvalReport> = None;
     let save = |agent: &ppo::Agent, state: &TrainerState, name: &str| -> Result<()> {
-        let ck = agent.to_checkpoint(state.iteration, state.samples, &hash, meta.clone());
+        let ck = agent.to_checkpoint(state.iteration, state.samples, &hash, meta.clone())?;
         ck.save(&dir.checkpoints().join(name))
             .with_context(|| format!("saving {name}"))
     };
@@ -294,7 +294,7 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
             ppo_cfg.exploration_start + (ppo_cfg.exploration_end - ppo_cfg.exploration_start) * x;
         let mut rng = Pcg64Mcg::seed_from_u64(iter_seed(seed, state.iteration, 2));
         let phys0 = envs.venv.counters().physics_nanos;
-        rollout.collect(&agent, &mut envs, rate, &mut rng);
+        rollout.collect(&agent, &mut envs, rate, &mut rng)?;
         let physics_cpu_secs = 1e-9 * (envs.venv.counters().physics_nanos - phys0) as f64;
         let rollout_secs = iter_start.elapsed().as_secs_f64();
         let batch = rollout.to_batch(ppo_cfg.gamma, ppo_cfg.lambda);
@@ -306,17 +306,20 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
         state.iteration += 1;
         state.samples += rollout.len() as u64;
         let stats = envs.take_stats();
-        let episodes = &rollout.episodes;
-        let train_return = if episodes.is_empty() {
-            None
-        } else {
-            Some(episodes.iter().map(|e| e.ret).sum::<f64>() / episodes.len() as f64)
+        // The episodes the batch learns from: an exploded (Invalid) episode's samples are
+        // left out of the batch, so it is left out of these means too (and counted in
+        // `invalid_episodes`). Null when no such episode ended in this iteration.
+        let episodes: Vec<&ppo::rollout::Episode> = rollout
+            .episodes
+            .iter()
+            .filter(|e| e.end != ppo::StepEnd::Discard)
+            .collect();
+        let mean_of = |f: fn(&ppo::rollout::Episode) -> f64| {
+            (!episodes.is_empty())
+                .then(|| episodes.iter().map(|e| f(e)).sum::<f64>() / episodes.len() as f64)
         };
-        let ep_len = if episodes.is_empty() {
-            None
-        } else {
-            Some(episodes.iter().map(|e| e.len as f64).sum::<f64>() / episodes.len() as f64)
-        };
+        let train_return = mean_of(|e| e.ret);
+        let ep_len = mean_of(|e| e.len as f64);
         let ends = (stats.falls + stats.time_limits + stats.successes + stats.invalid).max(1);
 
         // The budget check at the loop's top will stop after this iteration: test it too, so
@@ -335,7 +338,7 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
                 &test_model,
                 cfg.train.test_episodes,
                 iter_seed(seed, state.iteration, 3),
-            );
+            )?;
             test_secs = t0.elapsed().as_secs_f64();
             if state
                 .best_test_return
@@ -370,6 +373,7 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
             "reward_root": terms[3], "reward_com": terms[4],
             "actor_loss": upd.actor_loss, "critic_loss": upd.critic_loss, "bound_loss": upd.bound_loss,
             "approx_kl": upd.approx_kl, "clip_fraction": upd.clip_fraction,
+            "minibatch_dropped_samples": upd.dropped_samples,
             "explained_variance": batch.explained_variance(),
             "actor_lr": upd.actor_lr, "exploration_rate": rate, "time_limit_secs": limit,
             "secs_rollout": rollout_secs, "secs_physics_cpu": physics_cpu_secs,
@@ -477,7 +481,12 @@ fn save_state(agent: &ppo::Agent, state: &TrainerState, dir: &RunDir) -> Result<
 }
 
 /// The test phase with the agent's deterministic policy.
-fn test(agent: &ppo::Agent, model: &Arc<sim::EnvModel>, episodes: usize, seed: u64) -> EvalReport {
+fn test(
+    agent: &ppo::Agent,
+    model: &Arc<sim::EnvModel>,
+    episodes: usize,
+    seed: u64,
+) -> Result<EvalReport> {
     let a = model.act_dim();
     let space = model.action_space.clone();
     let mut mean = Vec::new();

@@ -52,14 +52,18 @@ fn inspect_motion_warns_about_the_incomplete_jump_hop_cycle() {
     // about 10 cm up, before the landing): forward kinematics of its frames in Python, at
     // t = i/30 s for i = 0..58, puts 53 of the 59 samples above 2 cm: 53/59 × 1.9833 s.
     assert!(stdout.contains("flight        airborne 1.78"), "{stdout}");
-    let Some(shared) = shared("inspect_motion_warns_about_the_incomplete_jump_hop_cycle") else {
+    let walk = repo().join("data/motions/humanoid3d_walk.txt");
+    if !walk.is_file() {
+        println!(
+            "SKIP the walk half: {} is absent (run scripts/setup-data.sh)",
+            walk.display()
+        );
         return;
-    };
-
-    let walk = shared.join("deepmimic/motions/humanoid3d_walk.txt");
+    }
     let (ok, stdout, stderr) = trainer(&["inspect-motion", walk.to_str().unwrap()]);
     assert!(ok, "{stderr}");
-    // Spec §3: walk advances 1.239 m per 1.2666 s cycle.
+    // The walk clip's root advances 1.239 m per 1.2666 s cycle: its last frame's root x
+    // minus its first's, read off the file (DeepMimic's humanoid3d_walk.txt).
     assert!(stdout.contains("root delta    (+1.239,"), "{stdout}");
     assert!(!stdout.contains("WARNING"), "{stdout}");
     assert!(

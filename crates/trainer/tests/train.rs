@@ -215,6 +215,26 @@ fn every_shipped_run_config_checks() {
 }
 
 #[test]
+fn config_hash_does_not_depend_on_how_the_path_is_spelt() {
+    let Some((dir, cfg)) = smoke("hash_spelling", 64) else {
+        return;
+    };
+    let run = dir.join("runs/smoke");
+    let hash_of = |cwd: &Path, spelt: &str| {
+        let _ = std::fs::remove_dir_all(&run);
+        let (ok, out, err) = trainer_in(cwd, &[spelt]);
+        assert!(ok, "{spelt}: {out}\n{err}");
+        let ck = policy::Checkpoint::load(&run.join("checkpoints/latest.safetensors")).unwrap();
+        ck.config_hash
+    };
+    let absolute = hash_of(&repo(), cfg.to_str().unwrap());
+    // The same file from its own folder, and by a detour through a subfolder.
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    assert_eq!(hash_of(&dir, "smoke.toml"), absolute);
+    assert_eq!(hash_of(&dir, "./sub/../smoke.toml"), absolute);
+}
+
+#[test]
 fn run_folder_stays_valid_when_moved_and_keeps_milestones() {
     let Some((dir, cfg)) = smoke("portable", 96) else {
         return;

@@ -43,6 +43,10 @@ pub const PLOTS_HEIGHT_PX: f32 = 200.0;
 /// Longest frame interval the simulation catches up on (s): slower frames slow it down.
 pub const MAX_FRAME_SECS: f64 = 0.25;
 
+/// The most control steps a pane takes in one frame; time beyond that is dropped, so that a
+/// slow frame does not snowball.
+pub const MAX_STEPS_PER_FRAME: u32 = 8;
+
 /// Speeds offered, slowest to fastest.
 pub const SPEED_RANGE: (f32, f32) = (0.1, 4.0);
 
@@ -78,6 +82,8 @@ pub struct Pane {
     pub view_rect: Option<egui::Rect>,
     view_id: u64,
     down_secs: f64,
+    /// Simulated time owed to this pane (s): each pane steps at its own control rate.
+    accumulator_secs: f64,
 }
 
 impl Pane {
@@ -89,6 +95,7 @@ impl Pane {
             view_rect: None,
             view_id,
             down_secs: 0.0,
+            accumulator_secs: 0.0,
         }
     }
 }
@@ -162,7 +169,6 @@ pub struct ViewerApp {
     last_frame: Option<std::time::Instant>,
     browser: FileBrowser,
     browser_pane: usize,
-    accumulator_secs: f64,
     drag: Option<DragPush>,
     rng: rand_pcg::Pcg64Mcg,
     next_view_id: u64,
@@ -193,7 +199,6 @@ impl ViewerApp {
             last_frame: None,
             browser: FileBrowser::default(),
             browser_pane: 0,
-            accumulator_secs: 0.0,
             drag: None,
             rng: rand::SeedableRng::seed_from_u64(11),
             next_view_id: 1,
@@ -232,8 +237,8 @@ impl ViewerApp {
         for p in &mut self.panes {
             p.session.reset(Some(phase));
             p.down_secs = 0.0;
+            p.accumulator_secs = 0.0;
         }
-        self.accumulator_secs = 0.0;
     }
 
     /// One control step of every pane.
@@ -243,13 +248,11 @@ impl ViewerApp {
         }
     }
 
-    /// Advances the simulation by `wall_secs` of real time at the current speed (a fixed
-    /// control step; at most 8 steps per call, dropping time beyond that). Returns the
-    /// simulated time advanced (s).
+    /// Advances the simulation by `wall_secs` of real time at the current speed. Each pane
+    /// steps at its own control rate (panes of runs trained at different rates stay together
+    /// in simulated time), at most [`MAX_STEPS_PER_FRAME`] steps per call, dropping time beyond
+    /// that. Returns the simulated time advanced (s; the most of any pane).
     pub fn advance(&mut self, wall_secs: f64) -> f64 {
-        let Some(dt) = self.panes.first().map(|p| p.session.control_dt_secs()) else {
-            return 0.0;
-        };
         for p in &mut self.panes {
             if p.session.last_done == sim::Done::Running {
                 p.down_secs = 0.0;
@@ -263,17 +266,23 @@ impl ViewerApp {
         if !self.playing {
             return 0.0;
         }
-        self.accumulator_secs += wall_secs * f64::from(self.speed);
-        let mut n = 0;
-        while self.accumulator_secs >= dt && n < 8 {
-            self.step_once();
-            self.accumulator_secs -= dt;
-            n += 1;
+        let owed_secs = wall_secs * f64::from(self.speed);
+        let mut advanced_secs = 0.0f64;
+        for p in &mut self.panes {
+            let dt = p.session.control_dt_secs();
+            p.accumulator_secs += owed_secs;
+            let mut n = 0;
+            while p.accumulator_secs >= dt && n < MAX_STEPS_PER_FRAME {
+                p.session.step();
+                p.accumulator_secs -= dt;
+                n += 1;
+            }
+            if n == MAX_STEPS_PER_FRAME {
+                p.accumulator_secs = 0.0;
+            }
+            advanced_secs = advanced_secs.max(f64::from(n) * dt);
         }
-        if n == 8 {
-            self.accumulator_secs = 0.0;
-        }
-        f64::from(n) * dt
+        advanced_secs
     }
 
     /// Where body `body` of pane `k` appeared in the last frame (points), for scripted input.

@@ -44,11 +44,12 @@ pub fn learning_series(rows: &[MetricsRow], control_hz: f64) -> (Vec<[f64; 2]>, 
     let nr = rows
         .iter()
         .filter(|r| r.tested)
-        .map(|r| [r.samples as f64 / 1e6, r.normalized_return])
+        .filter_map(|r| Some([r.samples as f64 / 1e6, r.normalized_return?]))
         .collect();
+    // An iteration in which no episode ended has no mean length: a gap, not a zero.
     let len = rows
         .iter()
-        .map(|r| [r.samples as f64 / 1e6, r.episode_len_mean / control_hz])
+        .filter_map(|r| Some([r.samples as f64 / 1e6, r.episode_len_mean? / control_hz]))
         .collect();
     (nr, len)
 }
@@ -145,21 +146,30 @@ mod tests {
                 iteration: 1,
                 samples: 500_000,
                 tested: true,
-                normalized_return: 0.1,
-                episode_len_mean: 30.0,
+                normalized_return: Some(0.1),
+                episode_len_mean: Some(30.0),
                 ..MetricsRow::default()
             },
             MetricsRow {
                 iteration: 2,
                 samples: 1_000_000,
                 tested: false,
-                normalized_return: 0.1,
-                episode_len_mean: 60.0,
+                normalized_return: Some(0.1),
+                episode_len_mean: Some(60.0),
+                ..MetricsRow::default()
+            },
+            // No episode ended: no length point (not a zero).
+            MetricsRow {
+                iteration: 3,
+                samples: 1_500_000,
+                tested: true,
+                normalized_return: Some(0.2),
+                episode_len_mean: None,
                 ..MetricsRow::default()
             },
         ];
         let (nr, len) = learning_series(&rows, 30.0);
-        assert_eq!(nr, vec![[0.5, 0.1]]);
+        assert_eq!(nr, vec![[0.5, 0.1], [1.5, 0.2]]);
         assert_eq!(len, vec![[0.5, 1.0], [1.0, 2.0]]);
     }
 }

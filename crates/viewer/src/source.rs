@@ -113,10 +113,11 @@ pub struct MetricsRow {
     /// Whether this iteration ran the test phase.
     #[serde(default)]
     pub tested: bool,
-    /// Normalized test return (latest test).
-    pub normalized_return: f64,
-    /// Mean training episode length (control steps).
-    pub episode_len_mean: f64,
+    /// Normalized test return (latest test); null before the first test.
+    pub normalized_return: Option<f64>,
+    /// Mean training episode length (control steps); null when no episode ended in the
+    /// iteration.
+    pub episode_len_mean: Option<f64>,
 }
 
 /// The learning curve of a run folder: its metrics rows, and a message for the first line
@@ -202,5 +203,27 @@ mod tests {
         assert!(rows[0].tested && !rows[1].tested);
         let p = problem.unwrap_or_default();
         assert!(p.contains("metrics.jsonl:2"), "{p}");
+    }
+
+    #[test]
+    fn metrics_rows_with_null_fields_are_kept() {
+        // The trainer writes null for a mean with nothing to average: no episode ended in
+        // iteration 2 (episode_len_mean), and no test has run yet (normalized_return).
+        let d = temp_dir("nulls");
+        std::fs::write(
+            d.join("metrics.jsonl"),
+            "{\"iteration\":1,\"samples\":8192,\"wall_secs\":7.5,\"tested\":false,\
+             \"normalized_return\":null,\"episode_len_mean\":17.0}\n\
+             {\"iteration\":2,\"samples\":16384,\"wall_secs\":15.0,\"tested\":true,\
+             \"normalized_return\":0.25,\"episode_len_mean\":null}\n",
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let (rows, problem) = read_metrics(&d);
+        assert_eq!(problem, None);
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[0].normalized_return, None);
+        assert_eq!(rows[0].episode_len_mean, Some(17.0));
+        assert_eq!(rows[1].normalized_return, Some(0.25));
+        assert_eq!(rows[1].episode_len_mean, None);
     }
 }

@@ -29,6 +29,25 @@ pub fn shared_data(test: &str) -> Option<PathBuf> {
     }
 }
 
+/// DeepMimic's clip `name` (e.g. `humanoid3d_walk.txt`): from data/motions, which the set-up
+/// fills, else from `../shared/data/deepmimic/motions`, else `None` after printing why the test
+/// is skipped.
+pub fn deepmimic_clip(test: &str, name: &str) -> Option<PathBuf> {
+    let candidates = [
+        repo_root().join("data/motions").join(name),
+        repo_root()
+            .join("../shared/data/deepmimic/motions")
+            .join(name),
+    ];
+    let found = candidates.iter().find(|p| p.is_file()).cloned();
+    if found.is_none() {
+        println!(
+            "SKIP {test}: {name} is in neither data/motions (run scripts/setup-data.sh) nor ../shared/data"
+        );
+    }
+    found
+}
+
 /// Our humanoid definition.
 pub fn humanoid() -> Character {
     motion::character_toml::load(&repo_root().join("data/characters/humanoid3d.toml")).unwrap()
