@@ -71,7 +71,30 @@ enum Command {
     Plot(plot::Args),
 }
 
+/// Exit status of a command whose reader went away (`trainer inspect-motion … | head`):
+/// 128 + SIGPIPE, what a shell reports for a program the signal ended.
+const EXIT_BROKEN_PIPE: i32 = 141;
+
+/// `println!` panics when stdout is a pipe whose reader has closed it; end quietly instead,
+/// as command-line tools do, and leave every other panic to the default hook.
+fn quiet_on_broken_pipe() {
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.contains("Broken pipe") {
+            std::process::exit(EXIT_BROKEN_PIPE);
+        }
+        default_hook(info);
+    }));
+}
+
 fn main() -> std::process::ExitCode {
+    quiet_on_broken_pipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Some(Command::ImportBvh(args)) => import_bvh::run(&args),

@@ -167,6 +167,24 @@ fn import_bvh_writes_a_clip_that_inspect_motion_reads() {
 }
 
 #[test]
+fn a_closed_pipe_ends_the_output_quietly() {
+    // `trainer inspect-motion … | head` closes the pipe early: the trainer ends with 141
+    // (128 + SIGPIPE, as a shell reports it), without a panic message. The pipe's read end is
+    // closed before the trainer starts, so its first write fails.
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let hop = repo().join("data/motions/jump_hop.txt");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_trainer"))
+        .args(["inspect-motion", hop.to_str().unwrap(), "--frames"])
+        .stdout(writer)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(141), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+#[test]
 fn bad_input_is_a_clear_error_not_a_panic() {
     let bad = repo().join("tests/corpus/motion/frame_43_numbers.txt");
     let (ok, _, stderr) = trainer(&["inspect-motion", bad.to_str().unwrap()]);

@@ -94,9 +94,12 @@ fn smoke_run_writes_a_complete_run_folder() {
             "explained_variance",
             "secs_physics_cpu",
             "secs_update",
+            "minibatch_dropped_samples",
         ] {
             assert!(!line[key].is_null(), "iteration {}: {key} missing", i + 1);
         }
+        // 32 samples in minibatches of 16: nothing is left out of the update.
+        assert_eq!(line["minibatch_dropped_samples"], 0);
     }
     // The checkpoint is a humanoid policy the plain-Rust crate loads: 197 in, 36 out.
     let ck = policy::Checkpoint::load(&run.join("checkpoints/latest.safetensors")).unwrap();
@@ -307,7 +310,14 @@ fn set_overrides_a_key_and_names_bad_ones() {
 }
 
 /// The study's rows as shipped under data/study (docs/STUDY.md).
-const STUDY_ROWS: [&str; 5] = ["walk", "run", "run_heavy_left_hip", "jump_hop", "run_paper"];
+const STUDY_ROWS: [&str; 6] = [
+    "walk",
+    "run",
+    "run_heavy_left_hip",
+    "jump_hop",
+    "jump_hop_repaired",
+    "run_paper",
+];
 
 #[test]
 fn every_shipped_study_folder_evaluates() {
@@ -341,6 +351,9 @@ fn every_shipped_study_folder_evaluates() {
             v["normalized_return"].as_f64().unwrap() > 0.0,
             "{row}: {out}"
         );
+        // Invalid episodes are reported on their own, and counted among the falls.
+        let invalid = v["invalid_episodes"].as_u64().unwrap();
+        assert!(invalid <= v["falls"].as_u64().unwrap(), "{row}: {out}");
         let ck = policy::Checkpoint::load(&path.join("checkpoints/latest.safetensors")).unwrap();
         assert!(ck.samples > 0, "{row}");
         n += 1;
