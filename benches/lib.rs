@@ -7,15 +7,7 @@ pub fn repo_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-/// A DeepMimic clip by file name: from `data/motions` (scripts/setup-data.sh) or else from
-/// `../shared/data/deepmimic/motions`.
+/// A DeepMimic clip by file name, from `data/motions` (scripts/setup-data.sh fills it).
 pub fn find_clip(name: &str) -> Option<PathBuf> {
-    [
-        repo_root().join("data/motions").join(name),
-        repo_root()
-            .join("../shared/data/deepmimic/motions")
-            .join(name),
-    ]
-    .into_iter()
-    .find(|p| p.is_file())
+    Some(repo_root().join("data/motions").join(name)).filter(|p| p.is_file())
 }

@@ -4,10 +4,9 @@
 Output: crates/motion/tests/fixtures/walk_sampling_reference.json, used by the Rust tests of the
 `motion` crate to check clip loading, pose sampling and the (filtered) reference velocities.
 
-This is an INDEPENDENT implementation, written from the behaviour described in
-shared/docs/deepmimic-spec.md (section 0 "Conventions" and section 3 "Motion files"), which in
-turn describes the original DeepMimic code (anim/Motion.cpp, anim/KinTree.cpp `CalcVel`,
-util/MathUtil.cpp `ButterworthFilter`). It was NOT written from, and does not share code with,
+This is an INDEPENDENT implementation, written from the behaviour of the original DeepMimic
+code (anim/Motion.cpp, anim/KinTree.cpp `CalcVel`, util/MathUtil.cpp `ButterworthFilter`;
+summarised in docs/DEEPMIMIC.md sections 1 and 3). It was NOT written from, and does not share code with,
 our Rust implementation. Plain Python 3.11 standard library only (json, math), double precision.
 
 What it implements

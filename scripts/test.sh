@@ -6,7 +6,7 @@
 #      tests (apt-get; no-op when present)
 #   4. cargo test --workspace --locked, then one summary line "N passed, N failed, N skipped"
 #      and the reason for each skip
-# Tests that need ../shared/data (beside this checkout) print "SKIP <test>: <why>" and pass
+# Tests that need the shared data set (beside this checkout) print "SKIP <test>: <why>" and pass
 # when it is absent; the summary counts them (a test that skips only a part counts too).
 # Extra arguments go to cargo test (e.g. `scripts/test.sh -p motion`).
 set -euo pipefail

@@ -1,4 +1,4 @@
-//! Every DeepMimic humanoid clip in ../shared/data/deepmimic/motions, the study's jump-hop clip
+//! Every DeepMimic humanoid clip of the shared data set (deepmimic/motions), the study's jump-hop clip
 //! and every clip the set-up script extracted into data/motions parses and samples without
 //! error, with finite poses and velocities at 200 times spread over three cycles.
 #![allow(

@@ -16,7 +16,7 @@ use motion::{Kinematics, deepmimic};
 fn fk_of_walk_frame_0_matches_pybullet() {
     let reference = common::fixture("pybullet_fk_walk.json");
     let c = common::humanoid();
-    // The fixture carries the frame's 44 numbers, so the test does not need ../shared.
+    // The fixture carries the frame's 44 numbers, so the test does not need the shared data set.
     let values: Vec<String> = reference["frame_values"]
         .as_array()
         .unwrap()

@@ -1,4 +1,4 @@
-//! Retargeting ../shared/data/bvh/cmu_131_01_walk.bvh (CMU subject 131, a walk; y up, CMU
+//! Retargeting the shared data set's bvh/cmu_131_01_walk.bvh (CMU subject 131, a walk; y up, CMU
 //! length units) onto the humanoid with the guessed joint map, checked by measurable
 //! properties: feet within 3 cm of the ground at their lowest, the root advancing in the
 //! direction the character faces, small bone-direction errors on the spherical joints, and the

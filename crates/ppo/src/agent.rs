@@ -1,7 +1,7 @@
 //! The PPO agent: actor and critic MLPs on libtorch, the Gaussian policy, the observation
 //! normaliser, the update, and export to a `policy` checkpoint.
 //!
-//! Conventions (DeepMimic v2018, deepmimic-spec.md §7): the actor outputs the action mean in
+//! Conventions (DeepMimic v2018, docs/DEEPMIMIC.md §7): the actor outputs the action mean in
 //! normalised units; the policy is N(mean, std²) with a state-independent std; the critic
 //! outputs a normalised value, `V = offset + scale · out` with `offset = scale = ½ / (1 − γ)`
 //! (rewards in [0, 1]: V in [0, 1/(1 − γ)], i.e. (V − 10)/10 for γ = 0.95).

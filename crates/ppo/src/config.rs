@@ -1,14 +1,10 @@
 //! The `[ppo]` section: a preset plus optional overrides of any of its values.
 //!
-//! `paper` is DeepMimic v2018's agent (deepmimic-spec.md §7). `fast`, the default, is our
-//! choice for this 2-core machine, started from ../shared/docs/learning-notes.md §6 and
-//! checked value by value in A/B runs (docs/RESULTS.md): KL target 0.01 against 0.05 (no
-//! difference over 15 min; kept), action std 0.05 against 0.025 (0.025 slower; kept 0.05),
-//! γ 0.95 against 0.99 (0.99 slower over the first 7 min; kept 0.95), networks [256, 256]
-//! with 2 passes against [512, 256] with 3 (the only one of four probes to reach 75% of the
-//! simulation benchmark's samples/s, and the hour-long walk reached NR 0.5 at 25 instead of
-//! 33 minutes with it). The largest gains came from outside PPO and live in the run
-//! configuration (`data/runs/walk.toml`): residual PD targets and 120 Hz physics.
+//! `paper` is DeepMimic v2018's agent (docs/DEEPMIMIC.md §7). `fast`, the default, is this
+//! project's choice for a 2-core machine: Adam with a KL-adapted actor rate, small networks
+//! with 2 passes, plain PPO exploration, 10 s episodes; the settings of other imitation
+//! systems it started from are in docs/PEERS.md §2, and the A/B runs behind each value in
+//! docs/RESULTS.md ("The `fast` preset, value by value").
 
 use serde::{Deserialize, Serialize};
 
@@ -201,7 +197,7 @@ impl Resolved {
     /// The preset's own values.
     pub fn preset(preset: Preset) -> Self {
         match preset {
-            // deepmimic-spec.md §7.1–7.4 (v2018).
+            // docs/DEEPMIMIC.md §7 (v2018).
             Preset::Paper => Self {
                 preset,
                 device: "cpu".into(),
@@ -231,7 +227,7 @@ impl Resolved {
                 normalizer_samples: 1_000_000,
                 actor_init_output_scale: 0.01,
             },
-            // learning-notes.md §6; each value's A/B runs are in docs/RESULTS.md.
+            // docs/PEERS.md §2; each value's A/B runs are in docs/RESULTS.md.
             Preset::Fast => Self {
                 preset,
                 device: "cpu".into(),

@@ -22,7 +22,7 @@
 //!   the 1-thread samples/s at each candidate rate: the table that picks the default rate.
 //!
 //! `SIM_BENCH_SECS` sets the seconds per measurement (default 3). The walk clip is read from
-//! data/motions (scripts/setup-data.sh) or ../shared/data.
+//! data/motions (scripts/setup-data.sh fills it).
 #![allow(clippy::unwrap_used, clippy::expect_used, reason = "benchmark driver")]
 
 use std::path::Path;
@@ -41,16 +41,12 @@ const NUM_ENVS: usize = 16;
 fn load() -> Option<(motion::Character, motion::MotionClip)> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let c = motion::character_toml::load(&root.join("data/characters/humanoid3d.toml")).unwrap();
-    for p in [
-        root.join("data/motions/humanoid3d_walk.txt"),
-        root.join("../shared/data/deepmimic/motions/humanoid3d_walk.txt"),
-    ] {
-        if p.is_file() {
-            let clip = motion::deepmimic::load_clip(&p, &c).unwrap();
-            return Some((c, clip));
-        }
+    let p = root.join("data/motions/humanoid3d_walk.txt");
+    if !p.is_file() {
+        return None;
     }
-    None
+    let clip = motion::deepmimic::load_clip(&p, &c).unwrap();
+    Some((c, clip))
 }
 
 fn secs() -> f64 {

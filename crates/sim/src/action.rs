@@ -253,7 +253,7 @@ mod tests {
             ActionSpace::new(&c, ActionEncoding::ExpMap, ActionMode::Absolute).dim(),
             28
         );
-        // deepmimic-spec.md §4.3 table: chest σ 4.8, bounds ±4.8; hips σ 8.28, [−7.78, 8.78];
+        // docs/DEEPMIMIC.md §5: chest σ 4.8, bounds ±4.8; hips σ 8.28, [−7.78, 8.78];
         // knees μ −1.57, σ 6.28, [−7.85, 4.71]. Component order: chest 0..4, neck 4..8,
         // right_hip 8..12, right_knee 12.
         let close = |x: f32, y: f32| (x - y).abs() < 1e-3;

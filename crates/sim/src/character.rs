@@ -76,7 +76,7 @@ mod tests {
             ..SimConfig::default()
         };
         let out = prepare_character(&c, &cfg).unwrap_or_else(|e| panic!("{e}"));
-        // The thigh weighs 4.5 kg (deepmimic-spec.md §1.3): 45 + 9 · 4.5 = 85.5 kg in all.
+        // The thigh weighs 4.5 kg (docs/DEEPMIMIC.md §2): 45 + 9 · 4.5 = 85.5 kg in all.
         assert!((out.total_mass_kg() - 85.5).abs() < 1e-4);
         let j = c.joint_index("left_hip").unwrap_or(0);
         assert_eq!(out.joints[j].kp_nm_per_rad, 1000.0);

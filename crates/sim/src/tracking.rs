@@ -1,9 +1,7 @@
 //! Root-pinned PD tracking of a clip: the measurement behind the choice of `sim_hz` and of
-//! the PD method (docs/PERFORMANCE.md), and the cross-check against MuJoCo in
-//! ../shared/docs/rapier-notes.md.
+//! the PD method (docs/PERFORMANCE.md), and the cross-check against MuJoCo (docs/PEERS.md §1).
 //!
-//! Protocol (the same as `mujoco_humanoid_bench.py --mode track` of the shared peer
-//! benchmarks): the character starts in the clip's frame-0 pose with zero velocity, its root
+//! Protocol (the one of the MuJoCo measurement in docs/PEERS.md §1): the character starts in the clip's frame-0 pose with zero velocity, its root
 //! pinned 5 cm above the clip's root; at every physics step `i` the PD targets are the clip
 //! pose at `t = (i + 1) / sim_hz` (zero target velocity); after the step each actuated joint's
 //! error is the angle between its rotation and the target (revolute: the angle difference).

@@ -2,7 +2,7 @@
 //! rapier types; everything it hands out is plain data ([`CharState`], joint targets, contact
 //! flags).
 //!
-//! Model (see ../shared/docs/rapier-notes.md for the measurements behind each choice):
+//! Model (docs/PEERS.md §1 and docs/PERFORMANCE.md have the measurements behind each choice):
 //! - the character is one reduced-coordinate multibody: a free root, spherical and revolute
 //!   joints; a fixed joint becomes an extra collider on its parent's link;
 //! - each rigid body's frame is its joint frame (the root's: its centre of mass, see

@@ -1,10 +1,10 @@
 //! PD tracking with the root pinned, against MuJoCo's figure for the same humanoid and gains.
 //!
-//! Expected number: ../shared/docs/rapier-notes.md §4, "Tracking the walk clip": MuJoCo 4.0.1
+//! Expected number (docs/PEERS.md §1, "Tracking the walk clip"): MuJoCo 4.0.1
 //! with joint springs (stiffness kp, damping kd) at 1200 Hz tracks the walk clip with a mean
 //! joint error of 0.1039 rad, and a rapier prototype with implicit springs 0.1042 rad; the
-//! issue asks for 0.104 rad ± 10%. The protocol is `mujoco_humanoid_bench.py --mode track`
-//! (see `sim::tracking`). MuJoCo's springs have no torque limit, so the method compared is
+//! issue asks for 0.104 rad ± 10%. The protocol is the MuJoCo measurement's (see
+//! `sim::tracking`). MuJoCo's springs have no torque limit, so the method compared is
 //! `PdMethod::Spring`.
 #![allow(clippy::unwrap_used, reason = "test code")]
 
@@ -84,7 +84,7 @@ fn torque_limited_methods_stay_near_their_limits() {
 #[test]
 fn knee_and_elbow_limits_are_hard() {
     // Targets 1.5 rad beyond the limits (knee [−3.14, 0], elbow [0, 3.14], humanoid3d.toml
-    // from deepmimic-spec.md §1.4), pressed with the full torque limit (150 and 60 N·m):
+    // from docs/DEEPMIMIC.md §2), pressed with the full torque limit (150 and 60 N·m):
     // the joints stop at the limit, within the slack of rapier's one-iteration solver
     // (measured 0.019 rad at the knees, up to 0.026 rad at an elbow; bound 2°).
     use motion::{Kinematics, PoseVel};

@@ -2,7 +2,8 @@
 //!
 //! Expected numbers: `motion::Kinematics` of the same pose, which matches PyBullet 3.2.7's
 //! `getLinkState` on humanoid.urdf to 1e-4 m (crates/motion/tests/fk_pybullet.rs). Tolerance
-//! 1e-5 m (issue 3); rapier-notes §3 measured 2e-7 m for its reset path.
+//! 1e-5 m (issue 3); the rapier prototype measured 2e-7 m for its reset path
+//! (docs/PEERS.md §1).
 #![allow(clippy::unwrap_used, reason = "test code")]
 
 mod common;
@@ -91,7 +92,7 @@ fn reset_copies_the_reference_and_lifts_out_of_the_ground() {
             lowest = lowest.min(c.bodies[j].shape.lowest_y(&t));
         }
         assert!(lowest >= 0.001 - 1e-5, "lowest point {lowest} m");
-        // Phase = t / 1.2666 s (walk duration, deepmimic-spec.md §3 table).
+        // Phase = t / 1.2666 s (walk duration, docs/DEEPMIMIC.md §3).
         assert!(
             (obs[0] - (t / 1.26660) as f32).abs() < 1e-3,
             "phase {}",
@@ -136,7 +137,7 @@ fn reference_resyncs_to_the_character_at_each_new_cycle() {
     model
         .action_space
         .denormalize(&vec![0.0; model.act_dim()], &mut action);
-    // Walk lasts 1.2666 s (deepmimic-spec.md §3): from 1.2 s the second step (t = 1.2667 s)
+    // Walk lasts 1.2666 s (docs/DEEPMIMIC.md §3): from 1.2 s the second step (t = 1.2667 s)
     // starts a new cycle.
     let info = env.step(&action, &mut obs);
     let before = (
@@ -170,7 +171,7 @@ fn body_overrides_reach_the_physics() {
         }],
         ..SimConfig::default()
     };
-    // 45 kg (deepmimic-spec.md §1.3); the left thigh (4.5 kg) ten times heavier adds 40.5 kg.
+    // 45 kg (docs/DEEPMIMIC.md §2); the left thigh (4.5 kg) ten times heavier adds 40.5 kg.
     let plain = SimWorld::new(&c, &SimConfig::default(), RootMode::Free).unwrap();
     assert!(
         (plain.total_mass_kg() - 45.0).abs() < 1e-3,

@@ -1,5 +1,5 @@
 //! The imitation reward term by term, against values worked out by hand from the formula in
-//! ../shared/docs/deepmimic-spec.md §6.1 (code version: weights 0.5/0.05/0.15/0.2/0.1,
+//! docs/DEEPMIMIC.md §6 (the code's version, `scenes/SceneImitate.cpp`: weights 0.5/0.05/0.15/0.2/0.1,
 //! scales 2/0.1/10/5/10, joint weights DiffWeight/4.8 — neck 0.3/4.8 = 0.0625).
 //!
 //! Each case changes one error source of a standing humanoid and checks that exactly that

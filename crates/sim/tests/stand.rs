@@ -1,7 +1,6 @@
 //! The free-rooted humanoid holds its neutral standing pose under PD for 2 s.
 //!
-//! Expected behaviour: ../shared/docs/rapier-notes.md §4, "Neutral standing pose, 2 s": with
-//! multibody springs the prototype stood at 240, 600 and 1200 Hz with 8 mm root drift and
+//! Expected behaviour (docs/PEERS.md §1, "Standing"): with multibody springs the prototype stood at 240, 600 and 1200 Hz with 8 mm root drift and
 //! 0.0076 rad joint error (MuJoCo: stands, 0.012 rad). Bounds here: root height within 3 cm
 //! of its start, drift under 3 cm, every joint within 0.05 rad of its target.
 #![allow(clippy::unwrap_used, reason = "test code")]

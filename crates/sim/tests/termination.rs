@@ -1,6 +1,6 @@
 //! Episode ends: a fall is `Fail` (reward 0), the time limit is `TimeLimit`, a finished
 //! non-looping clip is `Success`, an exploding simulation is `Invalid` and counted.
-//! Expected behaviour from ../shared/docs/deepmimic-spec.md §4.1 (HasVelExploded) and §6.2.
+//! Expected behaviour from docs/DEEPMIMIC.md §4 (`HasVelExploded`) and §6 (falls).
 #![allow(clippy::unwrap_used, reason = "test code")]
 
 mod common;

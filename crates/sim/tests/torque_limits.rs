@@ -1,5 +1,6 @@
 //! Torque limits (the character's `torque_limit_nm`, by norm for spherical joints) under
-//! random PD targets, the case where they bind. Limits: deepmimic-spec.md §4.2 step 7.
+//! random PD targets, the case where they bind. Limits: docs/DEEPMIMIC.md §4
+//! (`cSimBodyJoint::ApplyTau*`).
 //!
 //! The torque of a step is the one the implicit integration applied,
 //! `τ = s·kp·(e − dt·v⁺) − s·kd·v⁺` (see `sim::pd`), read after the step.

@@ -1,5 +1,5 @@
-//! The test protocol (DeepMimic, deepmimic-spec.md §6.5; metrics of ../shared/docs/peers.md
-//! §4): deterministic episodes of `test_episode_secs` from random reference times, ended only
+//! The test protocol (DeepMimic's, docs/DEEPMIMIC.md §6; success rate and MPJPE as PHC's,
+//! docs/PEERS.md §4): deterministic episodes of `test_episode_secs` from random reference times, ended only
 //! by falls (no pose termination); normalised return = mean undiscounted return / the
 //! episode's control steps (600 for 20 s at 30 Hz).
 
