@@ -174,6 +174,59 @@ fn resume_continues_where_the_run_stopped() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A metrics row without the fields that measure time (wall-clock, rates, phase timings).
+fn without_timing(row: &serde_json::Value) -> serde_json::Value {
+    let mut row = row.clone();
+    if let Some(map) = row.as_object_mut() {
+        map.retain(|k, _| !(k.starts_with("secs_") || k == "wall_secs" || k == "samples_per_s"));
+    }
+    row
+}
+
+#[test]
+fn same_seed_same_run_with_one_or_two_threads_and_another_seed_differs() {
+    // The smoke run widened to the fast preset's networks ([256, 256]) and 16 envs, so that
+    // libtorch's matrix products are big enough to split over threads: 2048 samples, 15
+    // iterations with tests and checkpoints in between. Trained three times: seed 1 on 1
+    // thread, seed 1 on 2 threads, seed 2 on 2 threads.
+    let run = |name: &str, threads: usize, seed: u64| {
+        let (dir, cfg) = smoke(name, 2048)?;
+        let (ok, out, err) = trainer(&[
+            cfg.to_str().unwrap(),
+            "--set",
+            &format!("train.threads={threads}"),
+            "--set",
+            &format!("train.seed={seed}"),
+            "--set",
+            "train.num_envs=16",
+            "--set",
+            "ppo.actor_hidden=[256, 256]",
+            "--set",
+            "ppo.critic_hidden=[256, 256]",
+            "--set",
+            "ppo.minibatch=256",
+        ]);
+        assert!(ok, "{out}\n{err}");
+        let run = dir.join("runs/smoke");
+        let rows: Vec<serde_json::Value> = metrics(&run).iter().map(without_timing).collect();
+        let mut ck = policy::Checkpoint::load(&run.join("checkpoints/latest.safetensors")).unwrap();
+        // The configuration hash covers `train.threads` and `train.seed` too.
+        ck.config_hash.clear();
+        std::fs::remove_dir_all(&dir).unwrap();
+        Some((rows, ck))
+    };
+    let Some((rows_1, ck_1)) = run("repro-1t", 1, 1) else {
+        return;
+    };
+    let (rows_2, ck_2) = run("repro-2t", 2, 1).unwrap();
+    assert_eq!(rows_1, rows_2, "metrics differ between 1 and 2 threads");
+    assert!(ck_1 == ck_2, "checkpoints differ between 1 and 2 threads");
+    assert!(ck_1.actor.layers[0].weight.iter().all(|w| w.is_finite()));
+    let (rows_3, ck_3) = run("repro-seed2", 2, 2).unwrap();
+    assert_ne!(rows_1, rows_3, "another seed gave the same metrics");
+    assert!(ck_1 != ck_3, "another seed gave the same checkpoint");
+}
+
 #[test]
 fn unknown_keys_are_named() {
     let dir = std::env::temp_dir().join(format!("trainer-badkey-{}", std::process::id()));
