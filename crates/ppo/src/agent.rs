@@ -12,7 +12,7 @@ use std::path::Path;
 use tch::nn::{self, Module};
 use tch::{Device, Kind, Tensor};
 
-use crate::config::Resolved;
+use crate::config::{DeviceKind, Resolved};
 use crate::error::{Error, Result};
 use crate::normalizer::RunningNorm;
 use crate::optim::Optim;
@@ -225,10 +225,10 @@ pub fn bound_penalty(mean: &Tensor, lo: &Tensor, hi: &Tensor) -> Tensor {
 }
 
 /// The device named in the configuration, checked.
-pub fn device(name: &str) -> Result<Device> {
-    match name {
-        "cpu" => Ok(Device::Cpu),
-        "cuda" => {
+pub fn device(kind: DeviceKind) -> Result<Device> {
+    match kind {
+        DeviceKind::Cpu => Ok(Device::Cpu),
+        DeviceKind::Cuda => {
             if tch::Cuda::is_available() {
                 Ok(Device::Cuda(0))
             } else {
@@ -239,17 +239,13 @@ pub fn device(name: &str) -> Result<Device> {
                 ))
             }
         }
-        other => Err(Error::config(
-            "ppo.device",
-            format!("unknown device {other:?}"),
-        )),
     }
 }
 
 impl Agent {
     /// A fresh agent (weights drawn from libtorch's generator; call `tch::manual_seed` first).
     pub fn new(cfg: Resolved, spaces: Spaces) -> Result<Self> {
-        let device = device(&cfg.device)?;
+        let device = device(cfg.device)?;
         let vs = nn::VarStore::new(device);
         let root = vs.root();
         let mut a_sizes = vec![spaces.obs_dim];
@@ -288,7 +284,7 @@ impl Agent {
             spaces.obs_dim,
             &spaces.fixed_obs,
             cfg.normalizer_samples,
-            0.02,
+            cfg.normalizer_std_floor as f32,
         );
         let value_scale = 0.5 / (1.0 - cfg.gamma);
         let mut a = Self {
@@ -437,7 +433,7 @@ impl Agent {
         for _ in 0..self.cfg.passes {
             let perm = shuffle(n);
             for chunk in perm.chunks(mb) {
-                if chunk.len() < mb / 2 && count > 0 {
+                if (chunk.len() as f64) < self.cfg.min_minibatch_fraction * mb as f64 && count > 0 {
                     dropped += chunk.len();
                     continue;
                 }
@@ -497,11 +493,11 @@ impl Agent {
         stats.dropped_samples = dropped;
         if self.cfg.kl_target > 0.0 {
             if kl > 2.0 * self.cfg.kl_target {
-                self.actor_lr /= 1.5;
+                self.actor_lr /= self.cfg.kl_lr_factor;
             } else if kl < 0.5 * self.cfg.kl_target {
-                self.actor_lr *= 1.5;
+                self.actor_lr *= self.cfg.kl_lr_factor;
             }
-            let (lo, hi) = crate::config::ADAPTIVE_ACTOR_LR_RANGE;
+            let [lo, hi] = self.cfg.actor_lr_range;
             self.actor_lr = self.actor_lr.clamp(lo, hi);
         }
         stats

@@ -10,10 +10,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 
-/// The range the adaptive learning rate (`kl_target` > 0) keeps the actor's rate in: after
-/// each update it is divided or multiplied by 1.5 and clamped to this range. A configured
-/// `actor_lr` outside it is refused rather than silently moved into it.
-pub const ADAPTIVE_ACTOR_LR_RANGE: (f64, f64) = (1e-5, 1e-3);
+/// Default of [`PpoConfig::actor_lr_range`]: the rl_games / Brax rule's clamp.
+pub const ADAPTIVE_ACTOR_LR_RANGE: [f64; 2] = [1e-5, 1e-3];
+/// Default of [`PpoConfig::kl_lr_factor`].
+pub const KL_LR_FACTOR: f64 = 1.5;
+/// Default of [`PpoConfig::normalizer_std_floor`] (DeepMimic's normaliser's).
+pub const NORMALIZER_STD_FLOOR: f64 = 0.02;
+/// Default of [`PpoConfig::min_minibatch_fraction`].
+pub const MIN_MINIBATCH_FRACTION: f64 = 0.5;
 /// A named set of PPO settings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -44,6 +48,17 @@ pub enum OptimizerKind {
     Adam,
 }
 
+/// Where the networks live.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DeviceKind {
+    /// The CPU (default).
+    #[default]
+    Cpu,
+    /// The first CUDA device; refused with a clear error when libtorch sees none.
+    Cuda,
+}
+
 /// `[ppo]` as written in run.toml: a preset and optional overrides.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -51,7 +66,7 @@ pub struct PpoConfig {
     /// Preset the unset values come from. Default `fast`.
     pub preset: Preset,
     /// Where the networks live: `cpu` (default) or `cuda`.
-    pub device: String,
+    pub device: DeviceKind,
     /// Actor hidden layer sizes.
     pub actor_hidden: Option<Vec<usize>>,
     /// Critic hidden layer sizes.
@@ -101,13 +116,26 @@ pub struct PpoConfig {
     pub normalizer_samples: Option<u64>,
     /// Initial scale of the actor's output layer weights.
     pub actor_init_output_scale: Option<f64>,
+    /// The observation normaliser's smallest std (normalised inputs are divided by at least
+    /// this, so a nearly constant input does not blow up).
+    pub normalizer_std_floor: Option<f64>,
+    /// A pass's last minibatch is skipped when it holds less than this fraction of the
+    /// minibatch size (a step on so few samples is mostly noise); the skipped samples are
+    /// counted in the metrics (`minibatch_dropped_samples`).
+    pub min_minibatch_fraction: Option<f64>,
+    /// The adaptive actor rate's factor: after an update whose KL is above twice
+    /// `kl_target` the rate is divided by it, below half it is multiplied by it.
+    pub kl_lr_factor: Option<f64>,
+    /// The range the adaptive actor rate is kept in, `[low, high]`; a configured `actor_lr`
+    /// outside it is refused (with `kl_target` > 0).
+    pub actor_lr_range: Option<[f64; 2]>,
 }
 
 impl Default for PpoConfig {
     fn default() -> Self {
         Self {
             preset: Preset::Fast,
-            device: "cpu".into(),
+            device: DeviceKind::Cpu,
             actor_hidden: None,
             critic_hidden: None,
             optimizer: None,
@@ -132,6 +160,10 @@ impl Default for PpoConfig {
             action_bound_weight: None,
             normalizer_samples: None,
             actor_init_output_scale: None,
+            normalizer_std_floor: None,
+            min_minibatch_fraction: None,
+            kl_lr_factor: None,
+            actor_lr_range: None,
         }
     }
 }
@@ -142,7 +174,7 @@ pub struct Resolved {
     /// See [`PpoConfig::preset`].
     pub preset: Preset,
     /// See [`PpoConfig::device`].
-    pub device: String,
+    pub device: DeviceKind,
     /// See [`PpoConfig::actor_hidden`].
     pub actor_hidden: Vec<usize>,
     /// See [`PpoConfig::critic_hidden`].
@@ -191,6 +223,14 @@ pub struct Resolved {
     pub normalizer_samples: u64,
     /// See [`PpoConfig::actor_init_output_scale`].
     pub actor_init_output_scale: f64,
+    /// See [`PpoConfig::normalizer_std_floor`].
+    pub normalizer_std_floor: f64,
+    /// See [`PpoConfig::min_minibatch_fraction`].
+    pub min_minibatch_fraction: f64,
+    /// See [`PpoConfig::kl_lr_factor`].
+    pub kl_lr_factor: f64,
+    /// See [`PpoConfig::actor_lr_range`].
+    pub actor_lr_range: [f64; 2],
 }
 
 impl Resolved {
@@ -200,7 +240,7 @@ impl Resolved {
             // docs/DEEPMIMIC.md §7 (v2018).
             Preset::Paper => Self {
                 preset,
-                device: "cpu".into(),
+                device: DeviceKind::Cpu,
                 actor_hidden: vec![1024, 512],
                 critic_hidden: vec![1024, 512],
                 optimizer: OptimizerKind::SgdMomentum,
@@ -226,11 +266,15 @@ impl Resolved {
                 action_bound_weight: 1.0,
                 normalizer_samples: 1_000_000,
                 actor_init_output_scale: 0.01,
+                normalizer_std_floor: NORMALIZER_STD_FLOOR,
+                min_minibatch_fraction: MIN_MINIBATCH_FRACTION,
+                kl_lr_factor: KL_LR_FACTOR,
+                actor_lr_range: ADAPTIVE_ACTOR_LR_RANGE,
             },
             // docs/PEERS.md §2; each value's A/B runs are in docs/RESULTS.md.
             Preset::Fast => Self {
                 preset,
-                device: "cpu".into(),
+                device: DeviceKind::Cpu,
                 actor_hidden: vec![256, 256],
                 critic_hidden: vec![256, 256],
                 optimizer: OptimizerKind::Adam,
@@ -255,6 +299,10 @@ impl Resolved {
                 action_bound_weight: 10.0,
                 normalizer_samples: 1_000_000,
                 actor_init_output_scale: 0.01,
+                normalizer_std_floor: NORMALIZER_STD_FLOOR,
+                min_minibatch_fraction: MIN_MINIBATCH_FRACTION,
+                kl_lr_factor: KL_LR_FACTOR,
+                actor_lr_range: ADAPTIVE_ACTOR_LR_RANGE,
             },
         }
     }
@@ -264,7 +312,7 @@ impl PpoConfig {
     /// The preset with the overrides applied, range-checked.
     pub fn resolve(&self) -> Result<Resolved> {
         let mut r = Resolved::preset(self.preset);
-        r.device = self.device.clone();
+        r.device = self.device;
         macro_rules! take {
             ($($f:ident),*) => { $( if let Some(v) = self.$f.clone() { r.$f = v; } )* };
         }
@@ -292,7 +340,11 @@ impl PpoConfig {
             exploration_anneal_samples,
             action_bound_weight,
             normalizer_samples,
-            actor_init_output_scale
+            actor_init_output_scale,
+            normalizer_std_floor,
+            min_minibatch_fraction,
+            kl_lr_factor,
+            actor_lr_range
         );
         let positive = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
@@ -305,7 +357,23 @@ impl PpoConfig {
             }
         };
         positive("actor_lr", r.actor_lr)?;
-        let (lr_min, lr_max) = ADAPTIVE_ACTOR_LR_RANGE;
+        let [lr_min, lr_max] = r.actor_lr_range;
+        if !(lr_min.is_finite() && lr_max.is_finite() && lr_min > 0.0 && lr_min <= lr_max) {
+            return Err(Error::config(
+                "ppo.actor_lr_range",
+                "must be [low, high] with 0 < low <= high",
+            ));
+        }
+        positive("normalizer_std_floor", r.normalizer_std_floor)?;
+        if !(r.kl_lr_factor.is_finite() && r.kl_lr_factor > 1.0) {
+            return Err(Error::config("ppo.kl_lr_factor", "must be a number > 1"));
+        }
+        if !(0.0..=1.0).contains(&r.min_minibatch_fraction) {
+            return Err(Error::config(
+                "ppo.min_minibatch_fraction",
+                "must be in [0, 1]",
+            ));
+        }
         if r.kl_target > 0.0 && !(lr_min..=lr_max).contains(&r.actor_lr) {
             return Err(Error::config(
                 "ppo.actor_lr",
@@ -367,9 +435,6 @@ impl PpoConfig {
                     "must list at least one layer size, none of them 0",
                 ));
             }
-        }
-        if r.device != "cpu" && r.device != "cuda" {
-            return Err(Error::config("ppo.device", "must be \"cpu\" or \"cuda\""));
         }
         Ok(r)
     }

@@ -15,7 +15,7 @@ pub mod optim;
 pub mod rollout;
 
 pub use agent::{Agent, Batch, Spaces, UpdateStats};
-pub use config::{OptimizerKind, PpoConfig, Preset, Resolved};
+pub use config::{DeviceKind, OptimizerKind, PpoConfig, Preset, Resolved};
 pub use error::{Error, Result};
 pub use gae::StepEnd;
 pub use rollout::{Env, Rollout};

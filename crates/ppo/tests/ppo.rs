@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use ppo::agent::{bound_penalty, clipped_surrogate};
 use ppo::rollout::gaussian_log_prob;
-use ppo::{Agent, Env, PpoConfig, Preset, Resolved, Rollout, Spaces, StepEnd};
+use ppo::{Agent, DeviceKind, Env, PpoConfig, Preset, Resolved, Rollout, Spaces, StepEnd};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use tch::Tensor;
@@ -264,8 +264,11 @@ fn saved_state_resumes_exactly() {
 
 #[test]
 fn cuda_device_is_used_when_present_and_refused_clearly_otherwise() {
-    assert_eq!(ppo::agent::device("cpu").unwrap(), tch::Device::Cpu);
-    match ppo::agent::device("cuda") {
+    assert_eq!(
+        ppo::agent::device(DeviceKind::Cpu).unwrap(),
+        tch::Device::Cpu
+    );
+    match ppo::agent::device(DeviceKind::Cuda) {
         Ok(d) => {
             assert!(
                 tch::Cuda::is_available(),
@@ -288,8 +291,14 @@ fn cuda_device_is_used_when_present_and_refused_clearly_otherwise() {
             );
         }
     }
-    let e = ppo::agent::device("tpu").unwrap_err().to_string();
-    assert!(e.contains("ppo.device") && e.contains("tpu"), "{e}");
+    // Any other name is a parse error that lists the two there are.
+    let e = toml::from_str::<PpoConfig>("device = \"tpu\"\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("device") && e.contains("tpu") && e.contains("cpu") && e.contains("cuda"),
+        "{e}"
+    );
 }
 
 #[test]

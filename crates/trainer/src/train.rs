@@ -45,6 +45,10 @@ pub struct TrainerState {
     pub best_test_return: Option<f64>,
 }
 
+/// Iterations between saves of the resumable state (`state/`) and `latest.safetensors`: a
+/// hard kill loses at most this many iterations.
+pub const STATE_SAVE_EVERY_ITERS: u64 = 10;
+
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     policy::write_atomic(path, bytes).with_context(|| format!("writing {}", path.display()))
 }
@@ -329,7 +333,7 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
             || (cfg.train.max_minutes > 0.0 && state.wall_secs >= cfg.train.max_minutes * 60.0);
         let mut test_secs = 0.0;
         if state.iteration == 1
-            || state.iteration % cfg.train.test_every_iters == 0
+            || state.iteration.is_multiple_of(cfg.train.test_every_iters)
             || final_iteration
         {
             let t0 = Instant::now();
@@ -382,7 +386,7 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
         });
         writeln!(metrics, "{line}")?;
         metrics.flush()?;
-        if state.iteration % 10 == 0 {
+        if state.iteration.is_multiple_of(STATE_SAVE_EVERY_ITERS) {
             save_state(&agent, &state, &dir)?;
             save(&agent, &state, "latest.safetensors")?;
         }
@@ -399,7 +403,10 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
                 save(&agent, &state, &milestone_name(at))?;
             }
         }
-        if state.iteration % cfg.train.checkpoint_every_iters == 0 {
+        if state
+            .iteration
+            .is_multiple_of(cfg.train.checkpoint_every_iters)
+        {
             save(
                 &agent,
                 &state,
