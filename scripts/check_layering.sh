@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Layering check: fails when a crate pulls in a dependency its layer forbids (ARCHITECTURE.md).
 #
+#   atomic_write  the one atomic file writer: depends on nothing of the project
 #   motion   formats + kinematics: no physics, no learning, no GPU
 #   sim      physics: no learning, no GPU
 #   policy   checkpoint + plain-Rust inference: no tch, no physics, no GPU
@@ -15,6 +16,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 # crate: forbidden dependency names (matched against `cargo tree` package names)
 rules=(
+  "atomic_write:motion sim policy runspec ppo trainer viewer rapier3d tch torch-sys wgpu egui eframe"
   "motion:rapier3d tch torch-sys wgpu egui eframe sim ppo policy viewer trainer"
   "sim:tch torch-sys wgpu egui eframe ppo policy viewer trainer"
   "policy:tch torch-sys rapier3d wgpu egui eframe motion sim ppo viewer trainer"

@@ -125,16 +125,7 @@ pub fn write_atomic(path: &std::path::Path, contents: &[u8]) -> Result<()> {
         action: "cannot write",
         source,
     };
-    let file_name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{file_name}.tmp{}", std::process::id()));
-    std::fs::write(&tmp, contents).map_err(io_err)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io_err(e)
-    })
+    atomic_write::write(path, contents).map_err(io_err)
 }
 
 #[cfg(test)]

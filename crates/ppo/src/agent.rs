@@ -530,9 +530,11 @@ impl Agent {
     }
 
     /// Saves everything needed to continue training exactly: weights, optimiser moments and
-    /// step counts, the normaliser's sums and the adapted learning rate (libtorch format,
-    /// written to a temporary file and renamed).
-    pub fn save_state(&self, path: &Path) -> Result<()> {
+    /// step counts, the normaliser's sums and the adapted learning rate, plus the caller's
+    /// `extra` bytes (the trainer's own state), in one file (libtorch format, written
+    /// atomically), so that the agent and the caller's state can never be of different
+    /// iterations after a hard kill.
+    pub fn save_state(&self, path: &Path, extra: &[u8]) -> Result<()> {
         let mut named: Vec<(String, Tensor)> = Vec::new();
         for (name, t) in self.vs.variables() {
             named.push((format!("var.{name}"), t));
@@ -552,22 +554,36 @@ impl Agent {
         named.push(("norm.sum".into(), Tensor::from_slice(sum)));
         named.push(("norm.sum_sq".into(), Tensor::from_slice(sum_sq)));
         named.push(("actor_lr".into(), Tensor::from_slice(&[self.actor_lr])));
-        let tmp = path.with_extension("pt.tmp");
-        Tensor::save_multi(
-            &named
-                .iter()
-                .map(|(n, t)| (n.as_str(), t))
-                .collect::<Vec<_>>(),
-            &tmp,
-        )?;
-        std::fs::rename(&tmp, path).map_err(|e| Error::State {
+        named.push(("extra".into(), Tensor::from_slice(extra)));
+        let named: Vec<(&str, &Tensor)> = named.iter().map(|(n, t)| (n.as_str(), t)).collect();
+        atomic_write::write_with(path, |tmp| {
+            Tensor::save_multi(&named, tmp).map_err(std::io::Error::other)
+        })
+        .map_err(|e| Error::State {
             path: path.display().to_string(),
             message: e.to_string(),
         })
     }
 
-    /// Restores a state written by [`Agent::save_state`] for an agent of the same shape.
-    pub fn load_state(&mut self, path: &Path) -> Result<()> {
+    /// The `extra` bytes of a state written by [`Agent::save_state`], without an agent
+    /// (`None` for a state written before they were saved).
+    pub fn state_extra(path: &Path) -> Result<Option<Vec<u8>>> {
+        let named = Tensor::load_multi(path)?;
+        named
+            .into_iter()
+            .find(|(n, _)| n == "extra")
+            .map(|(_, t)| {
+                Vec::<u8>::try_from(&t).map_err(|e| Error::State {
+                    path: path.display().to_string(),
+                    message: e.to_string(),
+                })
+            })
+            .transpose()
+    }
+
+    /// Restores a state written by [`Agent::save_state`] for an agent of the same shape, and
+    /// returns its `extra` bytes (`None` for a state written before they were saved).
+    pub fn load_state(&mut self, path: &Path) -> Result<Option<Vec<u8>>> {
         let bad = |message: String| Error::State {
             path: path.display().to_string(),
             message,
@@ -613,6 +629,9 @@ impl Agent {
         }
         self.actor_lr = f64::try_from(get("actor_lr")?).map_err(|e| bad(e.to_string()))?;
         self.refresh_norm();
-        Ok(())
+        named
+            .get("extra")
+            .map(|t| Vec::<u8>::try_from(t).map_err(|e| bad(e.to_string())))
+            .transpose()
     }
 }

@@ -244,10 +244,11 @@ fn saved_state_resumes_exactly() {
     let dir = std::env::temp_dir().join(format!("ppo-state-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("state.pt");
-    a.save_state(&path).unwrap();
+    a.save_state(&path, b"{\"iteration\": 7}").unwrap();
     tch::manual_seed(123); // a different init, overwritten by the load
     let mut b = Agent::new(cfg, toy_spaces()).unwrap();
-    b.load_state(&path).unwrap();
+    let extra = b.load_state(&path).unwrap();
+    assert_eq!(extra.as_deref(), Some(&b"{\"iteration\": 7}"[..]));
     // Continue both from identical environments and generators: identical updates.
     let (mut env_a, mut env_b) = (Toy::new(16, 10), Toy::new(16, 10));
     let (mut ra, mut rb) = (Pcg64Mcg::seed_from_u64(11), Pcg64Mcg::seed_from_u64(11));

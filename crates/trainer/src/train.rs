@@ -7,11 +7,14 @@
 //! - `checkpoints/latest.safetensors`, `best.safetensors` (best test return) and
 //!   `iter_NNNNNN.safetensors` every `checkpoint_every_iters`, and `samples_N.safetensors` at
 //!   the first iteration that reaches each of `keep_at_samples`: policy checkpoints;
-//! - `state/agent.pt` and `state/trainer.json`: what `--resume` needs (weights, optimiser
-//!   moments, normaliser sums, learning rate, iteration, samples, clock).
+//! - `state/agent.pt`: what `--resume` needs (weights, optimiser moments, normaliser sums,
+//!   learning rate, and the trainer's iteration, samples, clock), in one file;
+//!   `state/trainer.json` repeats the trainer's part for people and scripts.
 //!
-//! Every file is written atomically (temporary file, then rename). Ctrl-C stops after the
-//! current iteration, saves, and prints how to resume. A resumed run continues with the same
+//! Every file is written atomically (`atomic_write`), and a metrics line in one write, so a
+//! hard kill loses at most [`STATE_SAVE_EVERY_ITERS`] iterations and leaves every file
+//! readable. Ctrl-C, SIGTERM and SIGHUP stop after the current iteration, save, and print how
+//! to resume. A resumed run continues with the same
 //! sample count, normaliser, optimiser state and adapted learning rate; its random streams
 //! are derived from (seed, iteration), so it is as reproducible as a fresh run. Episodes that
 //! were in progress start again.
@@ -125,9 +128,8 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
                     run.display()
                 )
             })?;
-            let text = std::fs::read_to_string(dir.state().join("trainer.json"))
+            let state = load_trainer_state(&dir)
                 .with_context(|| format!("{}: no saved state to resume from", run.display()))?;
-            let state: TrainerState = serde_json::from_str(&text).context("state/trainer.json")?;
             (cfg, dir, state)
         }
         (Some(path), None) => {
@@ -188,6 +190,9 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
     // The run folder.
     std::fs::create_dir_all(dir.checkpoints())?;
     std::fs::create_dir_all(dir.state())?;
+    if resumed {
+        remove_stale_temporaries(&dir)?;
+    }
     // What config.toml holds; the checkpoints' hash and clip name come from it, so that they
     // are the same in every session of a run, wherever it was started from.
     let stored = portable(&cfg, &dir.root);
@@ -384,7 +389,8 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
             "secs_inference": rollout.inference_secs, "secs_env": rollout.env_secs,
             "secs_update": update_secs, "secs_test": test_secs,
         });
-        writeln!(metrics, "{line}")?;
+        // One write of the whole line: a hard kill leaves the line complete or absent.
+        metrics.write_all(format!("{line}\n").as_bytes())?;
         metrics.flush()?;
         if state.iteration.is_multiple_of(STATE_SAVE_EVERY_ITERS) {
             save_state(&agent, &state, &dir)?;
@@ -479,12 +485,51 @@ fn config_text(stored: &RunConfig) -> Result<String> {
     ))
 }
 
+/// Saves the resumable state. The trainer's state travels inside `state/agent.pt` with the
+/// agent's, so the two are always of the same iteration, whenever the process is killed;
+/// `state/trainer.json` repeats it for people and scripts.
 fn save_state(agent: &ppo::Agent, state: &TrainerState, dir: &RunDir) -> Result<()> {
-    agent.save_state(&dir.state().join("agent.pt"))?;
-    write_atomic(
-        &dir.state().join("trainer.json"),
-        serde_json::to_string_pretty(state)?.as_bytes(),
-    )
+    let json = serde_json::to_string_pretty(state)?;
+    agent.save_state(&dir.state().join("agent.pt"), json.as_bytes())?;
+    write_atomic(&dir.state().join("trainer.json"), json.as_bytes())
+}
+
+/// Removes the temporary files a killed run left behind (`.NAME.tmpPID`, see
+/// `atomic_write`): their targets still hold the last complete contents.
+fn remove_stale_temporaries(dir: &RunDir) -> Result<()> {
+    for folder in [dir.root.clone(), dir.checkpoints(), dir.state()] {
+        for entry in
+            std::fs::read_dir(&folder).with_context(|| format!("reading {}", folder.display()))?
+        {
+            let path = entry?.path();
+            let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+            if name.is_some_and(|n| n.starts_with('.') && n.contains(".tmp")) && path.is_file() {
+                std::fs::remove_file(&path)
+                    .with_context(|| format!("removing {}", path.display()))?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The trainer's state of a run folder: from `state/agent.pt` (see [`save_state`]), or from
+/// `state/trainer.json` for a state saved before it travelled with the agent.
+fn load_trainer_state(dir: &RunDir) -> Result<TrainerState> {
+    let agent_pt = dir.state().join("agent.pt");
+    let extra = if agent_pt.is_file() {
+        ppo::Agent::state_extra(&agent_pt)?
+    } else {
+        None
+    };
+    match extra {
+        Some(bytes) => serde_json::from_slice(&bytes).context("state/agent.pt: trainer state"),
+        None => {
+            let path = dir.state().join("trainer.json");
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            serde_json::from_str(&text).context("state/trainer.json")
+        }
+    }
 }
 
 /// The test phase with the agent's deterministic policy.

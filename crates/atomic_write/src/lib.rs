@@ -1,0 +1,118 @@
+//! The one atomic file writer of deepmimic-rs: every run-folder file, checkpoint, clip and
+//! figure goes through it, so that a reader (or a run resumed after a hard kill) sees either
+//! the previous contents or the new ones, never a torn mix.
+//!
+//! The contents go to a hidden temporary file beside the target (same folder, so the rename
+//! stays on one file system), are flushed to the disk (`fsync`), and the temporary file is
+//! renamed over the target; then the folder itself is synced, so that the rename survives a
+//! crash of the machine too. On any failure the temporary file is removed and the target is
+//! left as it was.
+
+use std::fs::File;
+use std::io::{self, Write as _};
+use std::path::{Path, PathBuf};
+
+/// Writes `bytes` to `path` atomically (see the crate documentation).
+pub fn write(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    write_with(path, |tmp| {
+        let mut f = File::create(tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()
+    })
+}
+
+/// Lets `fill` write the new contents to a temporary path (for writers that want a path,
+/// such as libtorch's), then syncs it and renames it over `path` as [`write()`] does.
+pub fn write_with(path: &Path, fill: impl FnOnce(&Path) -> io::Result<()>) -> io::Result<()> {
+    let tmp = temporary_path(path);
+    let result = fill(&tmp)
+        .and_then(|()| File::open(&tmp)?.sync_all())
+        .and_then(|()| std::fs::rename(&tmp, path));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+        return result;
+    }
+    // The rename is in the folder's entries: sync them too (best effort: not every file
+    // system lets a folder be opened for it).
+    if let Ok(dir) = File::open(folder(path)) {
+        let _ = dir.sync_all();
+    }
+    Ok(())
+}
+
+/// The folder `path` is in (`.` for a bare file name).
+fn folder(path: &Path) -> &Path {
+    path.parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+}
+
+/// `.<name>.tmp<pid>` beside `path`: hidden, and distinct per process.
+fn temporary_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    folder(path).join(format!(".{name}.tmp{}", std::process::id()))
+}
+
+#[cfg(test)]
+#[allow(
+    clippy::unwrap_used,
+    reason = "test code: a failed unwrap is a failed test"
+)]
+mod tests {
+    use super::*;
+
+    fn temp_dir(test: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("atomic-write-{test}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap_or_else(|e| panic!("{e}"));
+        d
+    }
+
+    fn entries(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .map(|e| {
+                e.map_or(String::new(), |e| {
+                    e.file_name().to_string_lossy().into_owned()
+                })
+            })
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn writes_and_replaces_leaving_no_temporary_file() {
+        let d = temp_dir("replace");
+        let p = d.join("a.json");
+        write(&p, b"old").unwrap_or_else(|e| panic!("{e}"));
+        write(&p, b"new").unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(std::fs::read(&p).unwrap_or_default(), b"new");
+        assert_eq!(entries(&d), ["a.json"]);
+    }
+
+    #[test]
+    fn a_failed_fill_leaves_the_old_contents_and_no_temporary_file() {
+        let d = temp_dir("fail");
+        let p = d.join("state.pt");
+        write(&p, b"good").unwrap_or_else(|e| panic!("{e}"));
+        let err = write_with(&p, |tmp| {
+            std::fs::write(tmp, b"half")?;
+            Err(io::Error::other("disk full"))
+        })
+        .unwrap_err();
+        assert_eq!(err.to_string(), "disk full");
+        assert_eq!(std::fs::read(&p).unwrap_or_default(), b"good");
+        assert_eq!(entries(&d), ["state.pt"]);
+    }
+
+    #[test]
+    fn a_missing_folder_is_an_error_not_a_panic() {
+        let d = temp_dir("missing");
+        let err = write(&d.join("no/such/folder/x"), b"x").unwrap_err();
+        assert_eq!(err.kind(), io::ErrorKind::NotFound);
+    }
+}

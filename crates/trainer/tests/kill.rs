@@ -1,0 +1,255 @@
+//! Hard kills: the smoke configuration with a checkpoint every iteration (so that kills land
+//! in checkpoint and metrics writes too) is killed with SIGKILL at 10 pseudo-random moments
+//! and resumed with `--resume` each time. After every kill, every file of the run folder
+//! parses, metrics.jsonl holds iterations 1..n in order with no torn or repeated line, and
+//! the resume starts at most `STATE_SAVE_EVERY_ITERS` (10) iterations before the last line
+//! written. Then the run finishes. SIGTERM stops a run cleanly, with the resume command.
+#![allow(
+    clippy::unwrap_used,
+    reason = "test code: a failed unwrap is a failed test"
+)]
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use common::repo;
+
+/// The trainer's state-save cadence (train.rs `STATE_SAVE_EVERY_ITERS`).
+const STATE_SAVE_EVERY_ITERS: u64 = 10;
+
+/// A smoke run of `iterations` iterations (4 envs × 8 steps = 32 samples each, plus the
+/// normaliser's first rollout) in a fresh folder, checkpointing every iteration.
+fn config(test: &str, iterations: u64) -> Option<(PathBuf, PathBuf)> {
+    let walk = repo().join("data/motions/humanoid3d_walk.txt");
+    if !walk.is_file() {
+        println!(
+            "SKIP {test}: {} is absent (run scripts/setup-data.sh)",
+            walk.display()
+        );
+        return None;
+    }
+    let dir = std::env::temp_dir().join(format!("trainer-{test}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(repo().join("data/runs/smoke.toml"))
+        .unwrap()
+        .replace(
+            "max_samples = 96",
+            &format!(
+                "max_samples = {}\nruns_dir = {:?}\nname = \"smoke\"",
+                32 * (iterations + 1),
+                dir.join("runs")
+            ),
+        )
+        .replace("checkpoint_every_iters = 2", "checkpoint_every_iters = 1")
+        .replace(
+            "../motions/humanoid3d_walk.txt",
+            &walk.display().to_string(),
+        );
+    let cfg = dir.join("smoke.toml");
+    std::fs::write(&cfg, text).unwrap();
+    Some((dir, cfg))
+}
+
+/// Iterations of metrics.jsonl, checking that every line is complete JSON.
+fn metric_iterations(run: &Path) -> Vec<u64> {
+    let text = std::fs::read_to_string(run.join("metrics.jsonl")).unwrap_or_default();
+    assert!(
+        text.is_empty() || text.ends_with('\n'),
+        "torn last line: {text:?}"
+    );
+    text.lines()
+        .map(|l| {
+            let v: serde_json::Value =
+                serde_json::from_str(l).unwrap_or_else(|e| panic!("torn line {l:?}: {e}"));
+            v["iteration"].as_u64().unwrap()
+        })
+        .collect()
+}
+
+/// The last iteration in metrics.jsonl while the trainer may be writing it (a line being
+/// written is not counted).
+fn metric_iterations_lenient(run: &Path) -> u64 {
+    std::fs::read_to_string(run.join("metrics.jsonl"))
+        .unwrap_or_default()
+        .lines()
+        .rev()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .find_map(|v| v["iteration"].as_u64())
+        .unwrap_or(0)
+}
+
+/// Every file of the run folder parses (temporary files of a killed write aside: their
+/// targets hold the last complete contents, and the resume removes them).
+fn check_files(run: &Path) {
+    for folder in [
+        run.to_path_buf(),
+        run.join("checkpoints"),
+        run.join("state"),
+    ] {
+        let Ok(entries) = std::fs::read_dir(&folder) else {
+            continue;
+        };
+        for entry in entries {
+            let path = entry.unwrap().path();
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            if name.starts_with('.') || path.is_dir() {
+                continue;
+            }
+            let text = || std::fs::read_to_string(&path).unwrap();
+            match path.extension().and_then(|e| e.to_str()) {
+                Some("safetensors") => {
+                    policy::Checkpoint::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+                }
+                Some("json") => {
+                    serde_json::from_str::<serde_json::Value>(&text())
+                        .unwrap_or_else(|e| panic!("{name}: {e}"));
+                }
+                Some("toml") => {
+                    assert!(text().contains("[train]"), "{name}");
+                }
+                // metrics.jsonl: checked line by line; agent.pt: the resume loads it.
+                _ => {}
+            }
+        }
+    }
+    let iters = metric_iterations(run);
+    let expected: Vec<u64> = (1..=iters.len() as u64).collect();
+    assert_eq!(iters, expected, "metrics lines out of order or repeated");
+}
+
+#[test]
+fn ten_hard_kills_lose_at_most_one_save_interval_and_the_run_finishes() {
+    let iterations = 60;
+    let Some((dir, cfg)) = config("kill", iterations) else {
+        return;
+    };
+    let run = dir.join("runs/smoke");
+    // Kill moments from a fixed linear congruential sequence: after 3-22 more metrics lines
+    // than the last session left (13-32 for a fresh run), plus 0-99 ms, so that kills fall at random points of an
+    // iteration (rollout, update, test, metrics and checkpoint writes) whatever the speed.
+    let mut x: u64 = 12345;
+    let mut next = || {
+        x = x
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        x >> 33
+    };
+    let mut kills = 0;
+    let mut resumes = 0;
+    while kills < 10 {
+        let resume = run.join("state/agent.pt").is_file();
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_trainer"));
+        if resume {
+            cmd.args(["--resume", run.to_str().unwrap()]);
+        } else {
+            let _ = std::fs::remove_dir_all(&run);
+            cmd.arg(cfg.to_str().unwrap());
+        }
+        let last_before = metric_iterations(&run).last().copied().unwrap_or(0);
+        // A fresh run gets past its first save before the kill, so that there is a state.
+        let first_save = if resume { 0 } else { STATE_SAVE_EVERY_ITERS };
+        let target = last_before + first_save + 3 + next() % 20;
+        let extra_ms = next() % 100;
+        let mut child = cmd
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        while child.try_wait().unwrap().is_none() && metric_iterations_lenient(&run) < target {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        std::thread::sleep(Duration::from_millis(extra_ms));
+        let finished = child.try_wait().unwrap().is_some();
+        if !finished {
+            child.kill().unwrap(); // SIGKILL
+            kills += 1;
+        }
+        let out = child.wait_with_output().unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        if resume {
+            resumes += 1;
+            // "resuming run … at iteration k, …": k is at most one save interval back.
+            let k: u64 = stdout
+                .split("at iteration ")
+                .nth(1)
+                .and_then(|s| s.split(',').next())
+                .and_then(|s| s.trim().parse().ok())
+                .unwrap_or_else(|| panic!("no resume line in {stdout}"));
+            assert!(
+                last_before <= k + STATE_SAVE_EVERY_ITERS,
+                "resumed at {k}, but iteration {last_before} had been written"
+            );
+        }
+        check_files(&run);
+        if finished {
+            // Too late to kill: the run is complete; start it again for the next kill.
+            assert!(out.status.success(), "{stdout}");
+            std::fs::remove_dir_all(&run).unwrap();
+        }
+    }
+    // Every kill but the first is of a resumed run (unless a run finished before its kill).
+    assert!(resumes >= 8, "only {resumes} resumes in 10 kills");
+    // Now let it finish.
+    let out = Command::new(env!("CARGO_BIN_EXE_trainer"))
+        .args(["--resume", run.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    check_files(&run);
+    assert_eq!(metric_iterations(&run).len() as u64, iterations);
+    let ck = policy::Checkpoint::load(&run.join("checkpoints/latest.safetensors")).unwrap();
+    assert_eq!(ck.iteration, iterations);
+    let leftovers: Vec<_> = std::fs::read_dir(run.join("checkpoints"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn sigterm_saves_and_prints_the_resume_command() {
+    let Some((dir, cfg)) = config("sigterm", 100_000) else {
+        return;
+    };
+    let run = dir.join("runs/smoke");
+    let child = Command::new(env!("CARGO_BIN_EXE_trainer"))
+        .arg(cfg.to_str().unwrap())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait for the first iterations, then ask it to stop.
+    for _ in 0..600 {
+        if !metric_iterations(&run).is_empty() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let ok = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok);
+    let out = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    assert!(
+        stdout.contains("interrupted") && stdout.contains("--resume"),
+        "{stdout}"
+    );
+    // The state it saved resumes.
+    let n = metric_iterations(&run).len() as u64;
+    let ck = policy::Checkpoint::load(&run.join("checkpoints/latest.safetensors")).unwrap();
+    assert_eq!(ck.iteration, n);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
