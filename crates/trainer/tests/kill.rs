@@ -15,41 +15,16 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use common::repo;
-
 /// The trainer's state-save cadence (train.rs `STATE_SAVE_EVERY_ITERS`).
 const STATE_SAVE_EVERY_ITERS: u64 = 10;
 
 /// A smoke run of `iterations` iterations (4 envs × 8 steps = 32 samples each, plus the
 /// normaliser's first rollout) in a fresh folder, checkpointing every iteration.
 fn config(test: &str, iterations: u64) -> Option<(PathBuf, PathBuf)> {
-    let walk = repo().join("data/motions/humanoid3d_walk.txt");
-    if !walk.is_file() {
-        println!(
-            "SKIP {test}: {} is absent (run scripts/setup-data.sh)",
-            walk.display()
-        );
-        return None;
-    }
-    let dir = std::env::temp_dir().join(format!("trainer-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let text = std::fs::read_to_string(repo().join("data/runs/smoke.toml"))
+    let (dir, cfg) = common::smoke(test, 32 * (iterations + 1))?;
+    let text = std::fs::read_to_string(&cfg)
         .unwrap()
-        .replace(
-            "max_samples = 96",
-            &format!(
-                "max_samples = {}\nruns_dir = {:?}\nname = \"smoke\"",
-                32 * (iterations + 1),
-                dir.join("runs")
-            ),
-        )
-        .replace("checkpoint_every_iters = 2", "checkpoint_every_iters = 1")
-        .replace(
-            "../motions/humanoid3d_walk.txt",
-            &walk.display().to_string(),
-        );
-    let cfg = dir.join("smoke.toml");
+        .replace("checkpoint_every_iters = 2", "checkpoint_every_iters = 1");
     std::fs::write(&cfg, text).unwrap();
     Some((dir, cfg))
 }

@@ -6,41 +6,9 @@
 
 mod common;
 
-use common::{repo, trainer, trainer_in};
+use common::{repo, smoke, trainer, trainer_in};
 
-use std::path::{Path, PathBuf};
-
-/// data/runs/smoke.toml with its runs folder in a fresh temporary directory and `extra`
-/// appended to `[train]`.
-fn smoke(test: &str, max_samples: u64) -> Option<(PathBuf, PathBuf)> {
-    let walk = repo().join("data/motions/humanoid3d_walk.txt");
-    if !walk.is_file() {
-        println!(
-            "SKIP {test}: {} is absent (run scripts/setup-data.sh)",
-            walk.display()
-        );
-        return None;
-    }
-    let dir = std::env::temp_dir().join(format!("trainer-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let text = std::fs::read_to_string(repo().join("data/runs/smoke.toml")).unwrap();
-    let text = text
-        .replace(
-            "max_samples = 96",
-            &format!(
-                "max_samples = {max_samples}\nruns_dir = {:?}\nname = \"smoke\"",
-                dir.join("runs")
-            ),
-        )
-        .replace(
-            "../motions/humanoid3d_walk.txt",
-            &walk.display().to_string(),
-        );
-    let cfg = dir.join("smoke.toml");
-    std::fs::write(&cfg, text).unwrap();
-    Some((dir.clone(), cfg))
-}
+use std::path::Path;
 
 fn metrics(run: &Path) -> Vec<serde_json::Value> {
     std::fs::read_to_string(run.join("metrics.jsonl"))
