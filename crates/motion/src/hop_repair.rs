@@ -226,20 +226,8 @@ pub fn repair_hop(
     let landing = out[out.len() - 1].clone();
     let mut landing_vel = match landed_at {
         Some(i) => scaled_vel(&clip.frame_vels()[i], speed),
-        // A rigid fall: only the root moves.
-        None => PoseVel {
-            root_ang_rad_per_s: Vec3::ZERO,
-            joints: clip.frame_vels()[0]
-                .joints
-                .iter()
-                .map(|r| match r {
-                    JointRate::Angular(_) => JointRate::Angular(Vec3::ZERO),
-                    JointRate::Angle(_) => JointRate::Angle(0.0),
-                    JointRate::None => JointRate::None,
-                })
-                .collect(),
-            ..clip.frame_vels()[0].clone()
-        },
+        // A rigid fall: only the root moves (its velocity is set below).
+        None => PoseVel::zero(character),
     };
     landing_vel.root_lin_m_per_s = Vec3::new(horizontal_m_per_s.x, 0.0, horizontal_m_per_s.z);
     let mut first_vel = scaled_vel(&clip.frame_vels()[0], speed);
@@ -368,14 +356,7 @@ fn hermite_pose(a: &Pose, va: &PoseVel, b: &Pose, vb: &PoseVel, t_secs: f32, u: 
                     JointRate::Angle(v) => v,
                     _ => 0.0,
                 };
-                let h = hermite(
-                    Vec3::splat(x),
-                    Vec3::splat(rate(ra) * t_secs),
-                    Vec3::splat(y),
-                    Vec3::splat(rate(rb) * t_secs),
-                    u,
-                );
-                JointCoord::Angle(h.x)
+                JointCoord::Angle(hermite(x, rate(ra) * t_secs, y, rate(rb) * t_secs, u))
             }
             (c, _) => c,
         })
@@ -394,7 +375,10 @@ fn hermite_pose(a: &Pose, va: &PoseVel, b: &Pose, vb: &PoseVel, t_secs: f32, u: 
 }
 
 /// Cubic Hermite interpolation from `p0` (tangent `m0`) to `p1` (tangent `m1`) at `u` ∈ [0, 1].
-fn hermite(p0: Vec3, m0: Vec3, p1: Vec3, m1: Vec3, u: f32) -> Vec3 {
+fn hermite<T>(p0: T, m0: T, p1: T, m1: T, u: f32) -> T
+where
+    T: std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T>,
+{
     let (u2, u3) = (u * u, u * u * u);
     p0 * (2.0 * u3 - 3.0 * u2 + 1.0)
         + m0 * (u3 - 2.0 * u2 + u)

@@ -565,22 +565,6 @@ impl Agent {
         })
     }
 
-    /// The `extra` bytes of a state written by [`Agent::save_state`], without an agent
-    /// (`None` for a state written before they were saved).
-    pub fn state_extra(path: &Path) -> Result<Option<Vec<u8>>> {
-        let named = Tensor::load_multi(path)?;
-        named
-            .into_iter()
-            .find(|(n, _)| n == "extra")
-            .map(|(_, t)| {
-                Vec::<u8>::try_from(&t).map_err(|e| Error::State {
-                    path: path.display().to_string(),
-                    message: e.to_string(),
-                })
-            })
-            .transpose()
-    }
-
     /// Restores a state written by [`Agent::save_state`] for an agent of the same shape, and
     /// returns its `extra` bytes (`None` for a state written before they were saved).
     pub fn load_state(&mut self, path: &Path) -> Result<Option<Vec<u8>>> {

@@ -113,7 +113,7 @@ pub fn check(config_path: Option<&Path>, overrides: &[String]) -> Result<()> {
 
 /// Trains as `config_path` says, or continues the run in `resume`.
 pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[String]) -> Result<()> {
-    let (cfg, dir, mut state) = match (config_path, resume) {
+    let (cfg, dir, resuming) = match (config_path, resume) {
         (_, Some(run)) => {
             anyhow::ensure!(
                 overrides.is_empty(),
@@ -128,9 +128,12 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
                     run.display()
                 )
             })?;
-            let state = load_trainer_state(&dir)
-                .with_context(|| format!("{}: no saved state to resume from", run.display()))?;
-            (cfg, dir, state)
+            anyhow::ensure!(
+                dir.state().join("agent.pt").is_file(),
+                "{}: no saved state to resume from (no state/agent.pt)",
+                run.display()
+            );
+            (cfg, dir, true)
         }
         (Some(path), None) => {
             let cfg = RunConfig::load_with(path, overrides)?;
@@ -144,11 +147,10 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
                     dir.root.display()
                 );
             }
-            (cfg, dir, TrainerState::default())
+            (cfg, dir, false)
         }
         (None, None) => anyhow::bail!("give a run.toml, or --resume runs/<name>"),
     };
-    let resumed = state.iteration > 0;
     let ppo_cfg = cfg.ppo.resolve()?;
 
     // The environment.
@@ -167,19 +169,29 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
         .build_global();
     tch::set_num_threads(threads as i32);
     let seed = cfg.train.seed;
+
+    // The agent, and for a resumed run its saved state (which also holds the trainer's: the
+    // iteration that seeds the environments below).
+    let new_agent = || {
+        tch::manual_seed(seed as i64);
+        ppo::Agent::new(ppo_cfg.clone(), adapter::spaces(&model))
+    };
+    let mut agent = new_agent()?;
+    let mut state = TrainerState::default();
+    if resuming {
+        let extra = agent.load_state(&dir.state().join("agent.pt"))?;
+        state = trainer_state(extra, &dir)?;
+        if state.iteration == 0 {
+            // Saved before its first iteration: nothing was learnt, start afresh.
+            agent = new_agent()?;
+        }
+    }
+    let resumed = state.iteration > 0;
     let mut envs = SimEnvs::new(
         model.clone(),
         cfg.train.num_envs,
         iter_seed(seed, state.iteration, 1),
     )?;
-
-    // The agent.
-    tch::manual_seed(seed as i64);
-    let spaces = adapter::spaces(&model);
-    let mut agent = ppo::Agent::new(ppo_cfg.clone(), spaces)?;
-    if resumed {
-        agent.load_state(&dir.state().join("agent.pt"))?;
-    }
     let mut rollout = ppo::Rollout::new(
         ppo_cfg.steps_per_env,
         cfg.train.num_envs,
@@ -512,15 +524,10 @@ fn remove_stale_temporaries(dir: &RunDir) -> Result<()> {
     Ok(())
 }
 
-/// The trainer's state of a run folder: from `state/agent.pt` (see [`save_state`]), or from
-/// `state/trainer.json` for a state saved before it travelled with the agent.
-fn load_trainer_state(dir: &RunDir) -> Result<TrainerState> {
-    let agent_pt = dir.state().join("agent.pt");
-    let extra = if agent_pt.is_file() {
-        ppo::Agent::state_extra(&agent_pt)?
-    } else {
-        None
-    };
+/// The trainer's state of a run folder: the `extra` bytes of `state/agent.pt` (see
+/// [`save_state`]), or `state/trainer.json` for a state saved before it travelled with the
+/// agent.
+fn trainer_state(extra: Option<Vec<u8>>, dir: &RunDir) -> Result<TrainerState> {
     match extra {
         Some(bytes) => serde_json::from_slice(&bytes).context("state/agent.pt: trainer state"),
         None => {
