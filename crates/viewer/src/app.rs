@@ -43,8 +43,8 @@ pub const PLOTS_HEIGHT_PX: f32 = 200.0;
 /// Longest frame interval the simulation catches up on (s): slower frames slow it down.
 pub const MAX_FRAME_SECS: f64 = 0.25;
 
-/// The most control steps a pane takes in one frame; time beyond that is dropped, so that a
-/// slow frame does not snowball.
+/// The most control steps the pane with the shortest control step takes in one frame; time
+/// beyond that is dropped (for every pane alike), so that a slow frame does not snowball.
 pub const MAX_STEPS_PER_FRAME: u32 = 8;
 
 /// Speeds offered, slowest to fastest.
@@ -250,8 +250,8 @@ impl ViewerApp {
 
     /// Advances the simulation by `wall_secs` of real time at the current speed. Each pane
     /// steps at its own control rate (panes of runs trained at different rates stay together
-    /// in simulated time), at most [`MAX_STEPS_PER_FRAME`] steps per call, dropping time beyond
-    /// that. Returns the simulated time advanced (s; the most of any pane).
+    /// in simulated time); time beyond [`MAX_STEPS_PER_FRAME`] steps of the fastest pane is
+    /// dropped. Returns the simulated time advanced (s; the most of any pane).
     pub fn advance(&mut self, wall_secs: f64) -> f64 {
         for p in &mut self.panes {
             if p.session.last_done == sim::Done::Running {
@@ -266,19 +266,28 @@ impl ViewerApp {
         if !self.playing {
             return 0.0;
         }
-        let owed_secs = wall_secs * f64::from(self.speed);
+        // The same simulated time for every pane, capped so that the pane with the shortest
+        // control step takes at most MAX_STEPS_PER_FRAME steps: the others take fewer, and the
+        // panes stay together in time.
+        let Some(min_dt) = self
+            .panes
+            .iter()
+            .map(|p| p.session.control_dt_secs())
+            .min_by(f64::total_cmp)
+        else {
+            return 0.0;
+        };
+        let owed_secs =
+            (wall_secs * f64::from(self.speed)).min(f64::from(MAX_STEPS_PER_FRAME) * min_dt);
         let mut advanced_secs = 0.0f64;
         for p in &mut self.panes {
             let dt = p.session.control_dt_secs();
             p.accumulator_secs += owed_secs;
-            let mut n = 0;
-            while p.accumulator_secs >= dt && n < MAX_STEPS_PER_FRAME {
+            let mut n = 0u32;
+            while p.accumulator_secs >= dt {
                 p.session.step();
                 p.accumulator_secs -= dt;
                 n += 1;
-            }
-            if n == MAX_STEPS_PER_FRAME {
-                p.accumulator_secs = 0.0;
             }
             advanced_secs = advanced_secs.max(f64::from(n) * dt);
         }

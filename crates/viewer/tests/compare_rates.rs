@@ -34,4 +34,13 @@ fn panes_at_different_control_rates_keep_the_same_time() {
     for t in &times {
         assert!((t - 0.2).abs() < 1e-9, "{times:?}");
     }
+    // A slow frame (1 s owed) is capped at 8 steps of the 30 Hz pane (0.267 s) for both
+    // panes alike: they stay within one step of the slower pane (1/15 s) of each other.
+    app.advance(1.0);
+    let (a, b) = (
+        app.panes[0].session.time_secs,
+        app.panes[1].session.time_secs,
+    );
+    assert!((a - (0.2 + 8.0 / 30.0)).abs() < 1e-9, "{a}");
+    assert!((a - b).abs() <= 1.0 / 15.0 + 1e-9, "{a} {b}");
 }
