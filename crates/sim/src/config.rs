@@ -117,8 +117,11 @@ pub struct SimConfig {
     /// character's own `fall_contact` flags. Default: every body except the ankles (the
     /// DeepMimic walk/run/jump arguments `--fall_contact_bodies 0 1 2 3 4 6 7 8 9 10 12 13 14`).
     pub fall_contact_bodies: Vec<String>,
-    /// Half extent (m) of the ground in x and z; leaving it is a fall. Default 50.
-    pub ground_half_extent_m: f32,
+    /// Half extent (m) of the ground in x and z; leaving it is a fall. Default none: the
+    /// ground is unbounded, as DeepMimic's plane (Bullet's static plane has an effectively
+    /// infinite AABB, so `HasFallen`'s bounds check never fires on it). A bound of 50 m ends
+    /// a 3.4 m/s run after 15 s, inside the 20 s test episode.
+    pub ground_half_extent_m: Option<f32>,
     /// A body speed component above this (m/s or rad/s) marks the episode invalid (discarded,
     /// as DeepMimic's `HasVelExploded`). Default 100.
     pub max_body_speed: f32,
@@ -155,7 +158,7 @@ impl Default for SimConfig {
             ]
             .map(String::from)
             .to_vec(),
-            ground_half_extent_m: 50.0,
+            ground_half_extent_m: None,
             max_body_speed: 100.0,
             body_overrides: Vec::new(),
             tuning: PhysicsTuning::default(),
@@ -189,6 +192,13 @@ impl SimConfig {
         Ok(n as usize)
     }
 
+    /// Whether a root at `root_m` has left the ground (`ground_half_extent_m` in x or z);
+    /// never, when the ground is unbounded (the default).
+    pub fn off_the_ground(&self, root_m: glam::Vec3) -> bool {
+        self.ground_half_extent_m
+            .is_some_and(|h| root_m.x.abs() > h || root_m.z.abs() > h)
+    }
+
     /// Checks every field's range.
     pub fn validate(&self) -> Result<()> {
         self.substeps()?;
@@ -201,7 +211,9 @@ impl SimConfig {
         if !(self.friction.is_finite() && self.friction >= 0.0) {
             return Err(Error::config("sim.friction", "must be a number >= 0"));
         }
-        if !(self.ground_half_extent_m.is_finite() && self.ground_half_extent_m > 0.0) {
+        if let Some(half) = self.ground_half_extent_m
+            && !(half.is_finite() && half > 0.0)
+        {
             return Err(Error::config(
                 "sim.ground_half_extent_m",
                 "must be a positive number",
@@ -428,6 +440,24 @@ impl RewardConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_ground_is_unbounded_unless_a_bound_is_set() {
+        // DeepMimic's ground is Bullet's static plane, whose AABB is effectively infinite
+        // (docs/DEEPMIMIC.md §6): a 20 s test run at 3.4 m/s reaches x = 68 m and must not
+        // end there. With a 50 m bound the same root is off the ground, on either axis.
+        let far = glam::Vec3::new(68.0, 0.9, 0.0);
+        let mut c = SimConfig::default();
+        assert_eq!(c.ground_half_extent_m, None);
+        assert!(!c.off_the_ground(far));
+        assert!(!c.off_the_ground(glam::Vec3::new(-1.0e6, 0.9, 1.0e6)));
+        c.ground_half_extent_m = Some(50.0);
+        assert!(c.off_the_ground(far));
+        assert!(c.off_the_ground(glam::Vec3::new(0.0, 0.9, -50.5)));
+        assert!(!c.off_the_ground(glam::Vec3::new(49.9, 0.9, -49.9)));
+        c.ground_half_extent_m = Some(0.0);
+        assert!(c.validate().is_err());
+    }
 
     #[test]
     fn substeps_must_divide() {

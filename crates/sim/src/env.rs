@@ -309,7 +309,6 @@ impl ImitationEnv {
         let valid =
             self.state.is_finite() && self.state.max_speed_component() <= m.sim.max_body_speed;
         let root = self.state.root_pos_m();
-        let half = m.sim.ground_half_extent_m;
         let pose_limit = m.episode.pose_termination_m;
         let pose_too_far = pose_limit > 0.0
             && self.elapsed_secs > 1.5 * dt
@@ -322,7 +321,7 @@ impl ImitationEnv {
         let o = StepObservation {
             fall_contact,
             pose_too_far,
-            out_of_bounds: root.x.abs() > half || root.z.abs() > half,
+            out_of_bounds: m.sim.off_the_ground(root),
             valid,
             elapsed_secs: self.elapsed_secs,
             time_limit_secs: self.time_limit_secs,
