@@ -9,6 +9,8 @@
 #   ppo      learning: no physics, no GPU
 #   trainer  the binary: no GPU
 #   viewer   the app: never libtorch
+#   fuzz     the reader fuzzer: the readers only (no learning, no GPU; the trainer's own
+#            run.toml reader is fuzzed by a trainer test)
 #
 # Usage: scripts/check_layering.sh   (from anywhere; exits 1 on a violation)
 set -euo pipefail
@@ -24,6 +26,7 @@ rules=(
   "ppo:rapier3d wgpu egui eframe sim viewer trainer"
   "trainer:wgpu egui eframe viewer"
   "viewer:tch torch-sys ppo trainer"
+  "fuzz:tch torch-sys wgpu egui eframe ppo viewer trainer"
 )
 
 members=$(cargo metadata --no-deps --format-version 1 --offline \

@@ -31,6 +31,14 @@ pub enum Error {
         /// The loader's error.
         source: motion::Error,
     },
+    /// A section's value is out of range (`[sim]`, `[episode]`).
+    #[error("{}: {source}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, naming the field.
+        source: sim::Error,
+    },
     /// The sections do not make an environment (bad values, a clip for another character).
     #[error(transparent)]
     Sim(#[from] sim::Error),

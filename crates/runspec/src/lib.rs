@@ -6,8 +6,10 @@
 //! [`EnvSpec::load_run_file`] and builds the same [`sim::EnvModel`] the policy was trained in.
 
 pub mod error;
+pub mod metrics;
 pub mod paths;
 pub mod sections;
 
 pub use error::{Error, Result};
+pub use metrics::{MetricsRow, parse_metrics, read_metrics};
 pub use sections::{CharacterSection, EnvSpec, LoopOverride, MotionSection};

@@ -125,12 +125,30 @@ impl EnvSpec {
             path: path.to_owned(),
             source,
         })?;
-        let mut spec: Self = toml::from_str(&text).map_err(|e| Error::Parse {
+        let mut spec = Self::parse(&text, path)?;
+        spec.resolve_paths(path.parent().unwrap_or(Path::new(".")));
+        spec.validate(path)?;
+        Ok(spec)
+    }
+
+    /// Range checks of `[sim]`, `[episode]` and `[reward]`; errors name `path` and the field.
+    pub fn validate(&self, path: &Path) -> Result<()> {
+        let invalid = |source| Error::Invalid {
+            path: path.to_owned(),
+            source,
+        };
+        self.sim.validate().map_err(invalid)?;
+        self.episode.validate().map_err(invalid)?;
+        self.reward.validate().map_err(invalid)
+    }
+
+    /// Parses the environment sections of a run file's text; `path` names it in errors. The
+    /// paths inside are left as written.
+    pub fn parse(text: &str, path: &Path) -> Result<Self> {
+        toml::from_str(text).map_err(|e| Error::Parse {
             path: path.to_owned(),
             msg: e.to_string(),
-        })?;
-        spec.resolve_paths(path.parent().unwrap_or(Path::new(".")));
-        Ok(spec)
+        })
     }
 
     /// Relative character and clip paths become relative to `dir` (the run file's folder)

@@ -319,6 +319,12 @@ impl EpisodeConfig {
                 "must be a number >= 0",
             ));
         }
+        if !(self.pose_termination_m.is_finite() && self.pose_termination_m >= 0.0) {
+            return Err(Error::config(
+                "episode.pose_termination_m",
+                "must be a number >= 0 (0: off)",
+            ));
+        }
         Ok(())
     }
 }
@@ -396,7 +402,10 @@ impl RewardConfig {
         });
         let all = [w.pose, w.vel, w.end_effector, w.root, w.com];
         if all.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
-            return Err(Error::config("reward.weights", "every weight must be >= 0"));
+            return Err(Error::config(
+                "reward.weights",
+                "every weight must be a finite number >= 0",
+            ));
         }
         let sum: f32 = all.iter().sum();
         if sum <= 0.0 {
@@ -431,9 +440,18 @@ impl RewardConfig {
         });
         let all = [s.pose, s.vel, s.end_effector, s.root, s.com];
         if all.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
-            return Err(Error::config("reward.scales", "every scale must be >= 0"));
+            return Err(Error::config(
+                "reward.scales",
+                "every scale must be a finite number >= 0",
+            ));
         }
         Ok(s)
+    }
+
+    /// Checks the weights and scales (finite, non-negative, weights not all zero).
+    pub fn validate(&self) -> Result<()> {
+        self.resolved_weights()?;
+        self.resolved_scales().map(|_| ())
     }
 }
 

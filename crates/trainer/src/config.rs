@@ -161,12 +161,18 @@ impl RunConfig {
     pub fn load_with(path: &Path, overrides: &[String]) -> Result<Self> {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        Self::from_text(&text, path, overrides)
+    }
+
+    /// [`RunConfig::load_with`] of a run file's text; `path` names it in errors and anchors
+    /// its relative paths.
+    pub fn from_text(text: &str, path: &Path, overrides: &[String]) -> Result<Self> {
         let parse_error = |e: toml::de::Error| anyhow::anyhow!("{}: {e}", path.display());
         // Without overrides the file is parsed as text, so that errors give its line.
         let mut cfg: Self = if overrides.is_empty() {
-            toml::from_str(&text).map_err(parse_error)?
+            toml::from_str(text).map_err(parse_error)?
         } else {
-            let mut table: toml::Table = toml::from_str(&text).map_err(parse_error)?;
+            let mut table: toml::Table = toml::from_str(text).map_err(parse_error)?;
             for o in overrides {
                 apply_override(&mut table, o).with_context(|| format!("--set {o}"))?;
             }
@@ -204,23 +210,31 @@ impl RunConfig {
             "`train.checkpoint_every_iters` must be at least 1"
         );
         anyhow::ensure!(
-            t.test_episode_secs > 0.0,
-            "`train.test_episode_secs` must be positive"
+            t.test_episode_secs.is_finite() && t.test_episode_secs > 0.0,
+            "`train.test_episode_secs` must be a positive number"
         );
         anyhow::ensure!(
-            t.episode_secs > 0.0,
-            "`train.episode_secs` must be positive"
+            t.episode_secs.is_finite() && t.episode_secs > 0.0,
+            "`train.episode_secs` must be a positive number"
         );
-        anyhow::ensure!(t.max_minutes >= 0.0, "`train.max_minutes` must be >= 0");
+        anyhow::ensure!(
+            t.max_minutes.is_finite() && t.max_minutes >= 0.0,
+            "`train.max_minutes` must be a number >= 0 (0: no limit)"
+        );
         if let Some(c) = &t.curriculum {
             anyhow::ensure!(
-                c.start_secs > 0.0 && c.end_secs >= c.start_secs,
-                "`train.curriculum`: need 0 < start_secs <= end_secs"
+                c.start_secs > 0.0
+                    && c.end_secs >= c.start_secs
+                    && c.end_secs.is_finite()
+                    && c.power.is_finite()
+                    && c.power > 0.0,
+                "`train.curriculum`: need 0 < start_secs <= end_secs (finite) and power > 0"
             );
         }
         self.ppo.resolve()?;
         self.sim.validate()?;
         self.episode.validate()?;
+        self.reward.validate()?;
         Ok(())
     }
 
@@ -249,5 +263,75 @@ impl RunConfig {
             h = h.wrapping_mul(0x0100_0000_01b3);
         }
         Ok(format!("{h:016x}"))
+    }
+}
+
+#[cfg(test)]
+mod fuzz_tests {
+    //! The trainer's run.toml reader (every section, `[train]` and `[ppo]` included) under the
+    //! reader fuzzer's mutations, seeded with the shipped run files and study configs:
+    //! every input ends in a config or an error that names the file, in under a second,
+    //! with no allocation over the cap. FUZZ_SECS (default 8) sets the time; the long mode
+    //! is `FUZZ_SECS=600 cargo test --release -p trainer --bin trainer fuzz_run_toml --
+    //! --nocapture` (docs/RELIABILITY.md).
+    use super::*;
+
+    #[test]
+    fn fuzz_run_toml() {
+        let secs = fuzz::short_mode_secs();
+        let repo = runspec::paths::repo_root().unwrap_or_else(|| panic!("no repository"));
+        let mut seeds = Vec::new();
+        let mut dirs = vec![repo.join("data/runs")];
+        if let Ok(d) = std::fs::read_dir(repo.join("data/study")) {
+            dirs.extend(d.filter_map(|e| e.ok().map(|e| e.path())));
+        }
+        for d in dirs {
+            for e in std::fs::read_dir(&d).into_iter().flatten().flatten() {
+                let p = e.path();
+                if p.extension().is_some_and(|x| x == "toml") {
+                    seeds.push(std::fs::read(&p).unwrap_or_else(|e| panic!("{e}")));
+                }
+            }
+        }
+        assert!(seeds.len() >= 10, "seeds: {}", seeds.len());
+        let path = repo.join("data/runs/fuzz-run.toml");
+        let source = path.display().to_string();
+        let target = fuzz::Target {
+            name: "run_toml",
+            what: "run.toml / config.toml, every section (trainer)",
+            seeds,
+            binary: false,
+            source: source.clone(),
+            read: Box::new(move |b| {
+                let text = String::from_utf8(b.to_vec())
+                    .map_err(|e| format!("{source}: not UTF-8 ({e})"))?;
+                let cfg = RunConfig::from_text(&text, &path, &[]).map_err(|e| format!("{e:#}"))?;
+                let back = toml::to_string(&cfg).map_err(|e| format!("{source}: {e}"))?;
+                if fuzz::non_finite(&back, &["time_limit_secs"]) {
+                    return Err(format!("{}a non-finite number: {back}", fuzz::SILENT));
+                }
+                Ok(())
+            }),
+        };
+        let budget = fuzz::Budget {
+            secs,
+            max_cases: u64::MAX,
+            slow_secs: 5.0,
+        };
+        let r = fuzz::fuzz(&target, budget, 1, None, &|_| {});
+        println!("{}", fuzz::table(std::slice::from_ref(&r)));
+        assert!(r.cases > 100 && r.accepted > 0 && r.rejected > 0, "{r:?}");
+        let bad: Vec<String> = r
+            .findings
+            .iter()
+            .map(|f| {
+                let shown: String = String::from_utf8_lossy(&f.input)
+                    .chars()
+                    .take(300)
+                    .collect();
+                format!("{:?}: {}\n  input: {shown:?}", f.kind, f.detail)
+            })
+            .collect();
+        assert!(bad.is_empty(), "findings:\n{}", bad.join("\n"));
     }
 }

@@ -15,6 +15,11 @@ mod train;
 
 use std::path::PathBuf;
 
+// The unit tests' reader fuzzing (config.rs) measures allocations.
+#[cfg(test)]
+#[global_allocator]
+static ALLOC: fuzz::CountingAlloc = fuzz::CountingAlloc;
+
 use clap::{Parser, Subcommand};
 
 /// deepmimic-rs: physically simulated characters that learn to imitate motion capture.

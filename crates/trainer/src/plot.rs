@@ -251,18 +251,20 @@ pub fn run(args: &Args) -> Result<()> {
     let mut nr_t = Vec::new();
     let mut len_s = Vec::new();
     let mut len_t = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let v: serde_json::Value = serde_json::from_str(line)
-            .with_context(|| format!("{}: line {}", path.display(), i + 1))?;
-        let samples_m = v["samples"].as_f64().unwrap_or(0.0) / 1e6;
-        let minutes = v["wall_secs"].as_f64().unwrap_or(0.0) / 60.0;
-        if v["tested"].as_bool() == Some(true)
-            && let Some(nr) = v["normalized_return"].as_f64()
+    let (rows, problem) = runspec::parse_metrics(&text, &path.display().to_string());
+    if let Some(p) = problem {
+        eprintln!("trainer plot: skipping unreadable lines, the first: {p}");
+    }
+    for r in &rows {
+        let samples_m = r.samples as f64 / 1e6;
+        let minutes = r.wall_secs / 60.0;
+        if r.tested
+            && let Some(nr) = r.normalized_return
         {
             nr_s.push((samples_m, nr));
             nr_t.push((minutes, nr));
         }
-        if let Some(l) = v["episode_len_mean"].as_f64() {
+        if let Some(l) = r.episode_len_mean {
             let secs = l / 30.0;
             len_s.push((samples_m, secs));
             len_t.push((minutes, secs));

@@ -3,9 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use serde::Deserialize;
-
 use crate::error::{Error, Result};
+
+pub use runspec::{MetricsRow, read_metrics};
 
 /// A resolved thing to show.
 #[derive(Clone, Debug, PartialEq)]
@@ -101,50 +101,6 @@ impl Source {
     }
 }
 
-/// One line of a run's metrics.jsonl, the fields the learning curve needs.
-#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
-pub struct MetricsRow {
-    /// Iteration.
-    pub iteration: u64,
-    /// Samples so far.
-    pub samples: u64,
-    /// Wall-clock seconds so far.
-    pub wall_secs: f64,
-    /// Whether this iteration ran the test phase.
-    #[serde(default)]
-    pub tested: bool,
-    /// Normalized test return (latest test); null before the first test.
-    pub normalized_return: Option<f64>,
-    /// Mean training episode length (control steps); null when no episode ended in the
-    /// iteration.
-    pub episode_len_mean: Option<f64>,
-}
-
-/// The learning curve of a run folder: its metrics rows, and a message for the first line
-/// that could not be read (the rest are still used).
-pub fn read_metrics(run_dir: &Path) -> (Vec<MetricsRow>, Option<String>) {
-    let path = run_dir.join("metrics.jsonl");
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(e) => return (Vec::new(), Some(format!("{}: {e}", path.display()))),
-    };
-    let mut rows = Vec::new();
-    let mut problem = None;
-    for (i, line) in text.lines().enumerate() {
-        if line.trim().is_empty() {
-            continue;
-        }
-        match serde_json::from_str::<MetricsRow>(line) {
-            Ok(r) => rows.push(r),
-            Err(e) if problem.is_none() => {
-                problem = Some(format!("{}:{}: {e}", path.display(), i + 1));
-            }
-            Err(_) => {}
-        }
-    }
-    (rows, problem)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -183,47 +139,5 @@ mod tests {
         ));
         let err = Source::from_path(&d.join("nope")).unwrap_err().to_string();
         assert!(err.contains("no such run folder"), "{err}");
-    }
-
-    #[test]
-    fn metrics_lines_parse_and_a_bad_line_is_named() {
-        let d = temp_dir("metrics");
-        std::fs::write(
-            d.join("metrics.jsonl"),
-            "{\"iteration\":1,\"samples\":8192,\"wall_secs\":7.5,\"tested\":true,\
-             \"normalized_return\":0.02,\"episode_len_mean\":17.0,\"other\":1}\n\
-             not json\n\
-             {\"iteration\":2,\"samples\":16384,\"wall_secs\":15.0,\
-             \"normalized_return\":0.02,\"episode_len_mean\":18.0}\n",
-        )
-        .unwrap_or_else(|e| panic!("{e}"));
-        let (rows, problem) = read_metrics(&d);
-        assert_eq!(rows.len(), 2);
-        assert_eq!(rows[1].samples, 16384);
-        assert!(rows[0].tested && !rows[1].tested);
-        let p = problem.unwrap_or_default();
-        assert!(p.contains("metrics.jsonl:2"), "{p}");
-    }
-
-    #[test]
-    fn metrics_rows_with_null_fields_are_kept() {
-        // The trainer writes null for a mean with nothing to average: no episode ended in
-        // iteration 2 (episode_len_mean), and no test has run yet (normalized_return).
-        let d = temp_dir("nulls");
-        std::fs::write(
-            d.join("metrics.jsonl"),
-            "{\"iteration\":1,\"samples\":8192,\"wall_secs\":7.5,\"tested\":false,\
-             \"normalized_return\":null,\"episode_len_mean\":17.0}\n\
-             {\"iteration\":2,\"samples\":16384,\"wall_secs\":15.0,\"tested\":true,\
-             \"normalized_return\":0.25,\"episode_len_mean\":null}\n",
-        )
-        .unwrap_or_else(|e| panic!("{e}"));
-        let (rows, problem) = read_metrics(&d);
-        assert_eq!(problem, None);
-        assert_eq!(rows.len(), 2);
-        assert_eq!(rows[0].normalized_return, None);
-        assert_eq!(rows[0].episode_len_mean, Some(17.0));
-        assert_eq!(rows[1].normalized_return, Some(0.25));
-        assert_eq!(rows[1].episode_len_mean, None);
     }
 }
