@@ -262,18 +262,25 @@ impl ImitationEnv {
         let c = &m.character;
         assert_eq!(action.len(), m.act_dim(), "action of the wrong length");
         let dt = m.control_dt_secs();
-        if m.action_space.mode() == ActionMode::Residual {
-            // The reference pose at the end of this control step, as the absolute targets
-            // of DeepMimic's open-loop tracking would be.
-            m.clip
-                .sample_pose_into(self.reference.time_secs() + dt, &mut self.scratch_pose);
-            m.action_space
-                .decode_with_reference(action, &self.scratch_pose, &mut self.targets);
-        } else {
-            m.action_space.decode(action, &mut self.targets);
+        // A non-finite action (a policy gone to NaN) never reaches the physics: the step ends
+        // the episode as Invalid. Decoded, one NaN dimension was silently lost in the
+        // axis-angle conversion and the episode went on.
+        let action_finite = action.iter().all(|x| x.is_finite());
+        if action_finite {
+            if m.action_space.mode() == ActionMode::Residual {
+                // The reference pose at the end of this control step, as the absolute targets
+                // of DeepMimic's open-loop tracking would be.
+                m.clip
+                    .sample_pose_into(self.reference.time_secs() + dt, &mut self.scratch_pose);
+                m.action_space
+                    .decode_with_reference(action, &self.scratch_pose, &mut self.targets);
+            } else {
+                m.action_space.decode(action, &mut self.targets);
+            }
         }
         let mut fall_contact = false;
-        for _ in 0..m.substeps {
+        let substeps = if action_finite { m.substeps } else { 0 };
+        for _ in 0..substeps {
             self.world.apply_pd(&self.targets);
             let push = self.active_push();
             self.world.set_push(push.map(|p| (p.body, p.force_n)));
@@ -306,8 +313,9 @@ impl ImitationEnv {
             self.state.root_pos_m(),
         );
 
-        let valid =
-            self.state.is_finite() && self.state.max_speed_component() <= m.sim.max_body_speed;
+        let valid = action_finite
+            && self.state.is_finite()
+            && self.state.max_speed_component() <= m.sim.max_body_speed;
         let root = self.state.root_pos_m();
         let pose_limit = m.episode.pose_termination_m;
         let pose_too_far = pose_limit > 0.0
