@@ -13,8 +13,10 @@ use crate::alloc;
 use crate::mutate::Mutator;
 
 /// An input that takes longer than this (s) is a finding in the long mode (the bar). The
-/// short mode in CI uses [`Budget::slow_secs`] = 5 s, so that a loaded machine does not fail
-/// it; its slowest input is printed either way.
+/// time is the reading thread's CPU time (Linux `/proc/thread-self/schedstat`; wall-clock
+/// elsewhere), so that a long run sharing the machine (under `nice`) does not report the
+/// waits for the CPU. The short mode in CI uses [`Budget::slow_secs`] = 5 s; its slowest
+/// input is printed either way.
 pub const SLOW_SECS: f64 = 1.0;
 /// An input still running after this (s) is a hang: the process ends with exit status 124.
 pub const HANG_SECS: f64 = 20.0;
@@ -107,7 +109,7 @@ pub struct Report {
     pub silent: u64,
     /// The first findings of each kind.
     pub findings: Vec<Finding>,
-    /// The slowest input (s).
+    /// The slowest input (s, CPU time of the reading thread where it can be read).
     pub slowest_secs: f64,
     /// The most bytes live at once while reading one input, above what was live before it.
     pub peak_bytes: usize,
@@ -213,11 +215,16 @@ pub fn fuzz(
         let live_before = alloc::live_bytes();
         alloc::reset_peak();
         let start = Instant::now();
+        let cpu_start = thread_cpu_secs();
         started_nanos.store(t0.elapsed().as_nanos().max(1) as u64, Ordering::Relaxed);
         let result =
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| (target.read)(&input)));
         started_nanos.store(0, Ordering::Relaxed);
-        let secs = start.elapsed().as_secs_f64();
+        let wall_secs = start.elapsed().as_secs_f64();
+        let secs = match (cpu_start, thread_cpu_secs()) {
+            (Some(a), Some(b)) => b - a,
+            _ => wall_secs,
+        };
         let peak = alloc::peak_bytes().saturating_sub(live_before);
         report.cases += 1;
         report.slowest_secs = report.slowest_secs.max(secs);
@@ -292,10 +299,18 @@ pub fn fuzz(
     report
 }
 
+/// CPU time of the calling thread (s), from `/proc/thread-self/schedstat` (its first field
+/// is the time on the CPU in nanoseconds); `None` where that file does not exist.
+pub fn thread_cpu_secs() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: u64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(ns as f64 * 1e-9)
+}
+
 /// One line per report: cases, accepted, rejected, problems, slowest input, peak memory.
 pub fn table(reports: &[Report]) -> String {
     let mut s = String::from(
-        "| reader | inputs | accepted | rejected | panics | slow | unnamed errors | memory | silently accepted | slowest (ms) | peak live (MiB) | largest allocation (MiB) | secs |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| reader | inputs | accepted | rejected | panics | slow | unnamed errors | memory | silently accepted | slowest, CPU (ms) | peak live (MiB) | largest allocation (MiB) | secs |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in reports {
         s.push_str(&format!(
@@ -331,4 +346,32 @@ pub fn non_finite(toml_text: &str, allowed: &[&str]) -> bool {
                 .split(|c: char| c.is_whitespace() || matches!(c, ',' | '[' | ']'))
                 .any(|t| matches!(t, "nan" | "+nan" | "-nan" | "inf" | "+inf" | "-inf"))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thread_cpu_time_counts_work_and_not_sleep() {
+        let Some(a) = thread_cpu_secs() else {
+            return; // not Linux
+        };
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        let b = thread_cpu_secs().unwrap_or(a);
+        assert!(b - a < 0.1, "sleeping 0.3 s cost {} s of CPU", b - a);
+        let mut x = 0u64;
+        while thread_cpu_secs().unwrap_or(b) - b < 0.05 {
+            x = x.wrapping_add(1);
+        }
+        assert!(x > 0);
+    }
+
+    #[test]
+    fn non_finite_values_are_seen_in_toml_text_and_names_are_not() {
+        assert!(non_finite("a = nan\n", &[]));
+        assert!(non_finite("a = [1.0, -inf]\n", &[]));
+        assert!(!non_finite("name = \"inference\"\nx = 1e308\n", &[]));
+        assert!(!non_finite("time_limit_secs = inf\n", &["time_limit_secs"]));
+    }
 }

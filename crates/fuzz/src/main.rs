@@ -35,6 +35,10 @@ struct Args {
     /// abort leaves it behind).
     #[arg(long, default_value = "target/fuzz-findings")]
     findings: PathBuf,
+    /// Instead of fuzzing, read these inputs (saved findings) with the one --reader given and
+    /// print the time and the outcome of each.
+    #[arg(long, value_name = "FILE", num_args = 1..)]
+    replay: Vec<PathBuf>,
     /// Cap on one allocation (MiB); a request above it aborts the process.
     #[arg(long, default_value_t = 1024)]
     alloc_cap_mib: usize,
@@ -62,6 +66,31 @@ fn main() -> Result<()> {
                 .collect::<Vec<_>>()
                 .join(", ")
         );
+    }
+    if !args.replay.is_empty() {
+        let [name] = args.readers.as_slice() else {
+            anyhow::bail!("--replay needs exactly one --reader");
+        };
+        let t = targets
+            .iter()
+            .find(|t| t.name == name)
+            .context("no such reader")?;
+        for f in &args.replay {
+            let bytes = std::fs::read(f).with_context(|| format!("reading {}", f.display()))?;
+            let start = std::time::Instant::now();
+            let result = (t.read)(&bytes);
+            let secs = start.elapsed().as_secs_f64();
+            let outcome = match result {
+                Ok(()) => "accepted".to_string(),
+                Err(e) => format!("rejected: {}", e.chars().take(200).collect::<String>()),
+            };
+            println!(
+                "{}: {} bytes, {secs:.3} s, {outcome}",
+                f.display(),
+                bytes.len()
+            );
+        }
+        return Ok(());
     }
     let budget = fuzz::Budget {
         secs: args.secs,

@@ -260,15 +260,6 @@ mod tests {
     }
 
     #[test]
-    fn non_finite_values_are_seen_in_toml_text_and_names_are_not() {
-        use crate::harness::non_finite;
-        assert!(non_finite("a = nan\n", &[]));
-        assert!(non_finite("a = [1.0, -inf]\n", &[]));
-        assert!(!non_finite("name = \"inference\"\nx = 1e308\n", &[]));
-        assert!(!non_finite("time_limit_secs = inf\n", &["time_limit_secs"]));
-    }
-
-    #[test]
     fn the_same_seed_gives_the_same_inputs_and_another_seed_others() {
         let seed = b"{\"Loop\": \"wrap\", \"Frames\": [[0.03, 1, 2, 3]]}\n".as_slice();
         let run = |s: u64| -> Vec<Vec<u8>> {

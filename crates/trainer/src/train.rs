@@ -228,7 +228,8 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
     }
     let mut metrics = std::fs::OpenOptions::new()
         .append(true)
-        .open(dir.metrics())?;
+        .open(dir.metrics())
+        .with_context(|| format!("opening {}", dir.metrics().display()))?;
     let hash = stored.hash()?;
     let meta = BTreeMap::from([
         ("character".to_string(), model.character.name.clone()),
@@ -402,8 +403,10 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
             "secs_update": update_secs, "secs_test": test_secs,
         });
         // One write of the whole line: a hard kill leaves the line complete or absent.
-        metrics.write_all(format!("{line}\n").as_bytes())?;
-        metrics.flush()?;
+        metrics
+            .write_all(format!("{line}\n").as_bytes())
+            .and_then(|()| metrics.flush())
+            .with_context(|| format!("writing {}", dir.metrics().display()))?;
         if state.iteration.is_multiple_of(STATE_SAVE_EVERY_ITERS) {
             save_state(&agent, &state, &dir)?;
             save(&agent, &state, "latest.safetensors")?;

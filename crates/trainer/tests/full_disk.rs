@@ -1,0 +1,121 @@
+//! A full disk while training (issue 12, point 3): the run folder lies on an 8 MiB tmpfs
+//! that is filled up while the smoke run trains. The trainer must stop with an error that
+//! names the file it could not write and says the device is full; the last checkpoint and
+//! saved state stay loadable; once space is freed, `--resume` finishes the run with every
+//! metrics line in order (a line torn by the full disk is dropped by the resume).
+//! Mounting needs root: without it the test prints SKIP and the reason.
+#![allow(
+    clippy::unwrap_used,
+    reason = "test code: a failed unwrap is a failed test"
+)]
+
+mod common;
+
+use std::io::Write as _;
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// Unmounts on drop, so that a failed assertion leaves no mount behind.
+struct Mount(PathBuf);
+
+impl Drop for Mount {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+fn metrics_lines(run: &std::path::Path) -> usize {
+    std::fs::read_to_string(run.join("metrics.jsonl"))
+        .unwrap_or_default()
+        .lines()
+        .filter(|l| serde_json::from_str::<serde_json::Value>(l).is_ok())
+        .count()
+}
+
+#[test]
+fn a_full_disk_stops_the_run_with_a_clear_error_and_keeps_the_last_checkpoint() {
+    let iterations = 40;
+    let Some((dir, cfg)) = common::smoke("full-disk", 32 * (iterations + 1)) else {
+        return;
+    };
+    let disk = dir.join("disk");
+    std::fs::create_dir_all(&disk).unwrap();
+    let mounted = Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=8m", "tmpfs"])
+        .arg(&disk)
+        .output();
+    match mounted {
+        Ok(o) if o.status.success() => {}
+        Ok(o) => {
+            println!(
+                "SKIP full_disk: cannot mount a tmpfs here ({})",
+                String::from_utf8_lossy(&o.stderr).trim()
+            );
+            return;
+        }
+        Err(e) => {
+            println!("SKIP full_disk: cannot run mount ({e})");
+            return;
+        }
+    }
+    let _mount = Mount(disk.clone());
+    let text = std::fs::read_to_string(&cfg).unwrap().replace(
+        &format!("{:?}", dir.join("runs")),
+        &format!("{:?}", disk.join("runs")),
+    );
+    std::fs::write(&cfg, text).unwrap();
+    let run = disk.join("runs/smoke");
+
+    let mut child = Command::new(env!("CARGO_BIN_EXE_trainer"))
+        .arg(&cfg)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Past the first state save (iteration 10), then fill the disk to the last byte.
+    let t0 = Instant::now();
+    while metrics_lines(&run) < 12 {
+        assert!(child.try_wait().unwrap().is_none(), "the run ended early");
+        assert!(t0.elapsed() < Duration::from_secs(120), "no progress");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let filler = disk.join("filler");
+    let mut f = std::fs::File::create(&filler).unwrap();
+    let chunk = vec![0u8; 64 << 10];
+    while f.write_all(&chunk).is_ok() {}
+    while f.write_all(&[0u8]).is_ok() {}
+    drop(f);
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "the run went on with a full disk");
+    println!("full disk: {}", stderr.trim());
+    assert!(
+        stderr.contains("No space left on device"),
+        "the error does not say the disk is full: {stderr}"
+    );
+    assert!(
+        stderr.contains(&run.display().to_string()),
+        "the error does not name the file in the run folder: {stderr}"
+    );
+    // The last good checkpoint and state load.
+    let ck = policy::Checkpoint::load(&run.join("checkpoints/latest.safetensors")).unwrap();
+    assert!(ck.iteration >= 10, "latest is iteration {}", ck.iteration);
+    // Space again: the run resumes and finishes, its metrics whole and in order.
+    std::fs::remove_file(&filler).unwrap();
+    let (ok, stdout, stderr) = common::trainer(&["--resume", run.to_str().unwrap()]);
+    assert!(ok, "{stdout}\n{stderr}");
+    let text = std::fs::read_to_string(run.join("metrics.jsonl")).unwrap();
+    let iters: Vec<u64> = text
+        .lines()
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap_or_else(|e| panic!("{l:?}: {e}"))
+                ["iteration"]
+                .as_u64()
+                .unwrap()
+        })
+        .collect();
+    assert_eq!(iters, (1..=iterations).collect::<Vec<_>>());
+    drop(_mount);
+    let _ = std::fs::remove_dir_all(&dir);
+}
