@@ -12,10 +12,10 @@
 //! Metadata (strings): `format` = [`FORMAT`], `obs_dim`, `act_dim`, `iteration`, `samples`,
 //! `config_hash`, and free entries (character, clip, rates) that [`Checkpoint::meta`] reads.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::path::Path;
 
-use safetensors::tensor::{Dtype, SafeTensors, TensorView};
+use safetensors::tensor::{Dtype, SafeTensors};
 
 use crate::error::{Error, Result};
 use crate::mlp::{Linear, Mlp};
@@ -105,27 +105,14 @@ impl Checkpoint {
             vec![2],
             f32_bytes(&[self.value_offset, self.value_scale]),
         ));
-        let mut views = Vec::with_capacity(owned.len());
-        for (name, shape, data) in &owned {
-            let view =
-                TensorView::new(Dtype::F32, shape.clone(), data).map_err(|e| Error::Invalid {
-                    path: "<memory>".into(),
-                    field: name.clone(),
-                    message: e.to_string(),
-                })?;
-            views.push((name.clone(), view));
-        }
-        let mut meta: HashMap<String, String> = self.meta.clone().into_iter().collect();
+        let mut meta = self.meta.clone();
         meta.insert("format".into(), FORMAT.into());
         meta.insert("obs_dim".into(), self.obs_dim().to_string());
         meta.insert("act_dim".into(), self.act_dim().to_string());
         meta.insert("iteration".into(), self.iteration.to_string());
         meta.insert("samples".into(), self.samples.to_string());
         meta.insert("config_hash".into(), self.config_hash.clone());
-        safetensors::serialize(views, Some(meta)).map_err(|e| Error::Format {
-            path: "<memory>".into(),
-            message: e.to_string(),
-        })
+        safetensors_bytes(owned, &meta)
     }
 
     /// Writes the checkpoint atomically (a temporary file in the same folder, then a rename).
@@ -293,4 +280,76 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         source,
     };
     atomic_write::write(path, bytes).map_err(io)
+}
+
+/// The safetensors file of F32 tensors `(name, shape, little-endian bytes)` with `meta` as
+/// its `__metadata__`, written here rather than by `safetensors::serialize`, whose metadata
+/// is a `HashMap` and comes out in a different order in every process: the header lists the
+/// metadata keys and then the tensors in name order, so that the same checkpoint is the same
+/// bytes (reproducible and exactly resumed runs compare checkpoint files). The layout is the
+/// format's own: an 8-byte little-endian header length, the JSON header padded with spaces
+/// to a multiple of 8, then the tensors' data in header order.
+fn safetensors_bytes(
+    mut tensors: Vec<(String, Vec<usize>, Vec<u8>)>,
+    meta: &BTreeMap<String, String>,
+) -> Result<Vec<u8>> {
+    tensors.sort_by(|a, b| a.0.cmp(&b.0));
+    let mut header = String::from("{\"__metadata__\":{");
+    for (i, (k, v)) in meta.iter().enumerate() {
+        if i > 0 {
+            header.push(',');
+        }
+        header.push_str(&format!("{}:{}", json_string(k), json_string(v)));
+    }
+    header.push('}');
+    let mut offset = 0usize;
+    for (name, shape, data) in &tensors {
+        let elements: usize = shape.iter().product();
+        if elements * 4 != data.len() {
+            return Err(Error::Invalid {
+                path: "<memory>".into(),
+                field: name.clone(),
+                message: format!(
+                    "shape {shape:?} needs {} bytes, has {}",
+                    elements * 4,
+                    data.len()
+                ),
+            });
+        }
+        let dims: Vec<String> = shape.iter().map(usize::to_string).collect();
+        header.push_str(&format!(
+            ",{}:{{\"dtype\":\"F32\",\"shape\":[{}],\"data_offsets\":[{offset},{}]}}",
+            json_string(name),
+            dims.join(","),
+            offset + data.len()
+        ));
+        offset += data.len();
+    }
+    header.push('}');
+    while header.len() % 8 != 0 {
+        header.push(' ');
+    }
+    let mut out = Vec::with_capacity(8 + header.len() + offset);
+    out.extend_from_slice(&(header.len() as u64).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    for (_, _, data) in &tensors {
+        out.extend_from_slice(data);
+    }
+    Ok(out)
+}
+
+/// `s` as a JSON string literal.
+fn json_string(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            c if (c as u32) < 0x20 => out.push_str(&format!("\\u{:04x}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
 }

@@ -96,3 +96,42 @@ fn bad_files_name_the_problem() {
     assert!(e.contains("missing.safetensors"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_same_checkpoint_is_the_same_bytes_and_reads_as_safetensors_does() {
+    // Reproducible and exactly resumed runs compare checkpoint files byte for byte; the
+    // safetensors crate's own writer puts the metadata in HashMap order, which changes from
+    // process to process. Ours must be stable, and what the safetensors reader sees in it must
+    // be what its own writer would have written.
+    let mut ck = sample();
+    ck.meta
+        .insert("motion".into(), "a \"quoted\" C:\\path\twith tab".into());
+    ck.meta.insert("run".into(), "walk".into());
+    let bytes = ck.to_bytes().unwrap();
+    assert_eq!(bytes, ck.to_bytes().unwrap());
+    let mut reversed = ck.clone();
+    reversed.meta = ck
+        .meta
+        .iter()
+        .rev()
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect();
+    assert_eq!(bytes, reversed.to_bytes().unwrap());
+    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+    assert_eq!(n % 8, 0, "the header is padded to 8 bytes");
+    let header = std::str::from_utf8(&bytes[8..8 + n]).unwrap();
+    assert!(
+        header.starts_with("{\"__metadata__\":{\"act_dim\":\"3\","),
+        "{header}"
+    );
+    let back = Checkpoint::from_bytes(&bytes, std::path::Path::new("mem")).unwrap();
+    assert_eq!(back, ck);
+    assert_eq!(back.meta("motion"), Some("a \"quoted\" C:\\path\twith tab"));
+    // The safetensors reader agrees tensor by tensor with the bytes we meant.
+    let st = safetensors::SafeTensors::deserialize(&bytes).unwrap();
+    let w = st.tensor("actor.l0.weight").unwrap();
+    assert_eq!(w.shape(), [8, 5]);
+    let first = f32::from_le_bytes(w.data()[..4].try_into().unwrap());
+    assert_eq!(first, ck.actor.layers[0].weight[0]);
+    assert_eq!(st.len(), 2 * 4 + 6);
+}

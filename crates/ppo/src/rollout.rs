@@ -122,6 +122,14 @@ impl Rollout {
         }
     }
 
+    /// Forgets the episodes in progress (their return and length so far), for when the
+    /// environments start over ([`Env`] implementations' own restart).
+    pub fn restart(&mut self) {
+        self.ep_ret.fill(0.0);
+        self.ep_len.fill(0);
+        self.episodes.clear();
+    }
+
     /// The observations of the last [`Rollout::collect`], `len × obs_dim`.
     pub fn observations(&self) -> &[f32] {
         &self.obs

@@ -156,6 +156,12 @@ pub struct Push {
 }
 
 impl ImitationEnv {
+    /// Restarts the environment's random stream (the start times of its episodes) from
+    /// `seed`; the episode in progress is left as it is.
+    pub fn reseed(&mut self, seed: u64) {
+        self.rng = Pcg64Mcg::seed_from_u64(seed);
+    }
+
     /// An environment with its own random stream `seed`. Call [`ImitationEnv::reset`] first.
     pub fn new(model: Arc<EnvModel>, seed: u64) -> Result<Self> {
         let c = &model.character;

@@ -49,6 +49,19 @@ impl VecEnv {
         Ok(v)
     }
 
+    /// Starts over as [`VecEnv::new`] with `seed` would, without rebuilding the worlds:
+    /// environment `i` gets the random stream `env_seed(seed, i)` and a new episode. The
+    /// episodes in progress are dropped. The trainer does this at every state save, so that
+    /// a run resumed from that save continues exactly as the uninterrupted run does.
+    pub fn restart(&mut self, seed: u64) {
+        for (i, env) in self.envs.iter_mut().enumerate() {
+            env.reseed(env_seed(seed, i));
+        }
+        self.final_obs.fill(0.0);
+        self.infos.fill(StepInfo::default());
+        self.reset_all();
+    }
+
     /// Resets every environment.
     pub fn reset_all(&mut self) {
         let d = self.obs_dim;

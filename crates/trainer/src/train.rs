@@ -14,10 +14,16 @@
 //! Every file is written atomically (`atomic_write`), and a metrics line in one write, so a
 //! hard kill loses at most [`STATE_SAVE_EVERY_ITERS`] iterations and leaves every file
 //! readable. Ctrl-C, SIGTERM and SIGHUP stop after the current iteration, save, and print how
-//! to resume. A resumed run continues with the same
-//! sample count, normaliser, optimiser state and adapted learning rate; its random streams
-//! are derived from (seed, iteration), so it is as reproducible as a fresh run. Episodes that
-//! were in progress start again.
+//! to resume.
+//!
+//! Exact resume: at every state save (each [`STATE_SAVE_EVERY_ITERS`]-th iteration) the
+//! environments start over from random streams of (seed, iteration), and every other random
+//! stream is derived from (seed, iteration) too, so the saved agent (weights, optimiser
+//! moments, normaliser, adapted learning rate) and the trainer's counters are the whole state
+//! of training there. A run resumed from such a save (after a hard kill) gives the same
+//! weights, optimiser state and metrics rows, bit for bit, as the run that was never stopped
+//! (`tests/exact_resume.rs`). A Ctrl-C stop saves the iteration it stopped at, between two
+//! such points: its resume starts new episodes there and is not bitwise the same.
 
 use std::collections::BTreeMap;
 use std::io::Write as _;
@@ -46,6 +52,10 @@ pub struct TrainerState {
     pub wall_secs: f64,
     /// Best test return so far.
     pub best_test_return: Option<f64>,
+    /// The latest test phase (metrics rows repeat it until the next one), so that a resumed
+    /// run writes the rows the uninterrupted run writes.
+    #[serde(default)]
+    pub last_test: Option<EvalReport>,
 }
 
 /// Iterations between saves of the resumable state (`state/`) and `latest.safetensors`: a
@@ -291,7 +301,7 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
     }
     let session_start = Instant::now();
     let wall_before = state.wall_secs;
-    let mut last_test: Option<EvalReport> = None;
+    let mut last_test: Option<EvalReport> = state.last_test.clone();
     let save = |agent: &ppo::Agent, state: &TrainerState, name: &str| -> Result<()> {
         let ck = agent.to_checkpoint(state.iteration, state.samples, &hash, meta.clone())?;
         ck.save(&dir.checkpoints().join(name))
@@ -303,6 +313,15 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
         }
         if cfg.train.max_minutes > 0.0 && state.wall_secs >= cfg.train.max_minutes * 60.0 {
             break;
+        }
+        if state.iteration > 0 && state.iteration.is_multiple_of(STATE_SAVE_EVERY_ITERS) {
+            // The state was saved after this iteration (or is where a resumed run starts):
+            // every environment starts over from a stream of (seed, iteration), so that the
+            // saved agent and counters are the whole state of training here, and a run
+            // resumed from this save goes on bit for bit as this one does. The episodes in
+            // progress are dropped (their steps so far are already learnt from).
+            envs.venv.restart(iter_seed(seed, state.iteration, 1));
+            rollout.restart();
         }
         let iter_start = Instant::now();
         let limit = cfg
@@ -369,6 +388,7 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
                 state.best_test_return = Some(report.mean_return);
                 save(&agent, &state, "best.safetensors")?;
             }
+            state.last_test = Some(report.clone());
             last_test = Some(report);
         }
         state.wall_secs = wall_before + session_start.elapsed().as_secs_f64();
