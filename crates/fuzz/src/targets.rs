@@ -201,7 +201,7 @@ pub fn all(dirs: &SeedDirs) -> Result<Vec<Target>, String> {
         seeds.push(read(&f)?);
     }
     for d in files(&repo.join("data/study"), "") {
-        let c = d.join("config.toml");
+        let c = runspec::RunFolder::new(&d).config();
         if c.is_file() {
             seeds.push(read(&c)?);
         }
@@ -229,7 +229,7 @@ pub fn all(dirs: &SeedDirs) -> Result<Vec<Target>, String> {
     // Checkpoint safetensors.
     let mut seeds = Vec::new();
     for d in files(&repo.join("data/study"), "") {
-        let f = d.join("checkpoints/latest.safetensors");
+        let f = runspec::RunFolder::new(&d).latest();
         if f.is_file() {
             seeds.push(read(&f)?);
         }
@@ -252,7 +252,7 @@ pub fn all(dirs: &SeedDirs) -> Result<Vec<Target>, String> {
     // its number and the rest kept, so an input is "rejected" when a line was reported.
     let mut seeds = Vec::new();
     for d in files(&repo.join("data/study"), "") {
-        let m = d.join("metrics.jsonl");
+        let m = runspec::RunFolder::new(&d).metrics();
         if m.is_file() {
             let all = read(&m)?;
             let head: Vec<u8> = all

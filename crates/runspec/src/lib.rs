@@ -8,8 +8,10 @@
 pub mod error;
 pub mod metrics;
 pub mod paths;
+pub mod run_folder;
 pub mod sections;
 
 pub use error::{Error, Result};
 pub use metrics::{MetricsRow, parse_metrics, read_metrics};
+pub use run_folder::RunFolder;
 pub use sections::{CharacterSection, EnvSpec, LoopOverride, MotionSection};

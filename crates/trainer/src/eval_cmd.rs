@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{Context as _, Result};
+use runspec::RunFolder;
 
 use crate::config::RunConfig;
 use crate::evaluate;
@@ -27,13 +28,15 @@ pub struct Args {
 
 fn locate(target: &Path) -> Result<(PathBuf, PathBuf)> {
     if target.is_dir() {
-        let ck = target.join("checkpoints/latest.safetensors");
+        let run = RunFolder::new(target);
+        let ck = run.latest();
         anyhow::ensure!(
             ck.is_file(),
-            "{}: no checkpoints/latest.safetensors in this run folder",
-            target.display()
+            "{}: no {} in this run folder",
+            target.display(),
+            ck.display()
         );
-        return Ok((target.join("config.toml"), ck));
+        return Ok((run.config(), ck));
     }
     anyhow::ensure!(
         target.is_file(),
@@ -44,7 +47,7 @@ fn locate(target: &Path) -> Result<(PathBuf, PathBuf)> {
         .parent()
         .and_then(Path::parent)
         .context("a checkpoint must sit in <run>/checkpoints/")?;
-    Ok((run.join("config.toml"), target.to_path_buf()))
+    Ok((RunFolder::new(run).config(), target.to_path_buf()))
 }
 
 /// Runs `trainer eval`.

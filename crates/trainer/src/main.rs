@@ -7,10 +7,12 @@ mod eval_cmd;
 mod evaluate;
 mod import_bvh;
 mod inspect_motion;
+mod metrics_row;
 mod paths;
 mod plot;
 mod png;
 mod repair_motion;
+mod run_files;
 mod train;
 
 use std::path::PathBuf;

@@ -244,7 +244,7 @@ fn panel(
 
 /// Runs `trainer plot`.
 pub fn run(args: &Args) -> Result<()> {
-    let path = args.run.join("metrics.jsonl");
+    let path = runspec::RunFolder::new(&args.run).metrics();
     let text =
         std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
     let mut nr_s = Vec::new();

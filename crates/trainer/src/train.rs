@@ -27,7 +27,7 @@
 
 use std::collections::BTreeMap;
 use std::io::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -40,6 +40,10 @@ use serde::{Deserialize, Serialize};
 use crate::adapter::{self, SimEnvs};
 use crate::config::RunConfig;
 use crate::evaluate::{self, EvalReport};
+use crate::metrics_row::Iteration;
+use crate::run_files::{checkpoint_meta, prepare_folder, save_state, trainer_state};
+use runspec::MetricsRow;
+use runspec::run_folder::{self, RunFolder};
 
 /// Where the trainer stands, saved beside the agent state.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -61,35 +65,6 @@ pub struct TrainerState {
 /// Iterations between saves of the resumable state (`state/`) and `latest.safetensors`: a
 /// hard kill loses at most this many iterations.
 pub const STATE_SAVE_EVERY_ITERS: u64 = 10;
-
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    policy::write_atomic(path, bytes).with_context(|| format!("writing {}", path.display()))
-}
-
-/// Files of a run folder.
-pub struct RunDir {
-    /// The folder.
-    pub root: PathBuf,
-}
-
-impl RunDir {
-    fn config(&self) -> PathBuf {
-        self.root.join("config.toml")
-    }
-    fn metrics(&self) -> PathBuf {
-        self.root.join("metrics.jsonl")
-    }
-    fn checkpoints(&self) -> PathBuf {
-        self.root.join("checkpoints")
-    }
-    fn state(&self) -> PathBuf {
-        self.root.join("state")
-    }
-    /// The latest policy checkpoint.
-    pub fn latest(&self) -> PathBuf {
-        self.checkpoints().join("latest.safetensors")
-    }
-}
 
 fn iter_seed(seed: u64, iteration: u64, stream: u64) -> u64 {
     seed ^ (iteration.wrapping_add(1)).wrapping_mul(0x9E37_79B9_7F4A_7C15)
@@ -121,17 +96,54 @@ pub fn check(config_path: Option<&Path>, overrides: &[String]) -> Result<()> {
     Ok(())
 }
 
-/// Trains as `config_path` says, or continues the run in `resume`.
+/// Trains as `config_path` says, or continues the run in `resume`: open the run, build the
+/// trainer (environments, agent, run folder), seed the normaliser on a fresh run, then
+/// iterate (restart at a save point, rollout and update, test, log, checkpoint) until the
+/// sample or time budget is spent or a stop is asked for, and save.
 pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[String]) -> Result<()> {
-    let (cfg, dir, resuming) = match (config_path, resume) {
+    let (cfg, dir, resuming) = open_run(config_path, resume, overrides)?;
+    let mut t = Trainer::new(cfg, dir, resuming)?;
+    let stop = stop_flag();
+    let bar = progress_bar(&t);
+    if !t.resumed() {
+        t.seed_normaliser()?;
+    }
+    while !t.budget_spent() && !stop.load(Ordering::SeqCst) {
+        t.restart_at_save_point();
+        let it = t.rollout_and_update()?;
+        let test_secs = t.test_phase()?;
+        let row = t.metrics_row(&it, test_secs);
+        t.log(&row)?;
+        t.checkpoint(it.samples)?;
+        bar.set_position(t.state.samples.min(t.cfg.train.max_samples));
+        bar.set_message(format!(
+            "it {}  {:.0} samples/s  NR {}  len {:.0}",
+            row.iteration,
+            row.samples_per_s,
+            row.normalized_return
+                .map_or("-".to_string(), |nr| format!("{nr:.3}")),
+            row.episode_len_mean.unwrap_or(0.0)
+        ));
+    }
+    bar.finish_and_clear();
+    t.finish(stop.load(Ordering::SeqCst))
+}
+
+/// Opens the run: a run.toml to start (its folder must not hold a run yet), or a run folder
+/// to resume (its config.toml and saved state). Returns the configuration, the folder and
+/// whether it is a resume.
+fn open_run(
+    config_path: Option<&Path>,
+    resume: Option<&Path>,
+    overrides: &[String],
+) -> Result<(RunConfig, RunFolder, bool)> {
+    match (config_path, resume) {
         (_, Some(run)) => {
             anyhow::ensure!(
                 overrides.is_empty(),
                 "--set cannot change a run being resumed (its config.toml is fixed)"
             );
-            let dir = RunDir {
-                root: run.to_path_buf(),
-            };
+            let dir = RunFolder::new(run);
             let cfg = RunConfig::load(&dir.config()).with_context(|| {
                 format!(
                     "{} is not a run folder (no readable config.toml)",
@@ -139,17 +151,16 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
                 )
             })?;
             anyhow::ensure!(
-                dir.state().join("agent.pt").is_file(),
-                "{}: no saved state to resume from (no state/agent.pt)",
-                run.display()
+                dir.agent_state().is_file(),
+                "{}: no saved state to resume from (no {})",
+                run.display(),
+                dir.agent_state().display()
             );
-            (cfg, dir, true)
+            Ok((cfg, dir, true))
         }
         (Some(path), None) => {
             let cfg = RunConfig::load_with(path, overrides)?;
-            let dir = RunDir {
-                root: cfg.train.runs_dir.join(cfg.name()),
-            };
+            let dir = RunFolder::new(cfg.train.runs_dir.join(cfg.name()));
             if dir.config().exists() {
                 anyhow::bail!(
                     "{} already holds a run; continue it with `--resume {}` or set another [train] name",
@@ -157,200 +168,208 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
                     dir.root.display()
                 );
             }
-            (cfg, dir, false)
+            Ok((cfg, dir, false))
         }
         (None, None) => anyhow::bail!("give a run.toml, or --resume runs/<name>"),
-    };
-    let ppo_cfg = cfg.ppo.resolve()?;
-
-    // The environment.
-    let mut spec = cfg.env_spec();
-    spec.episode.time_limit_secs = cfg.train.episode_secs;
-    let model = Arc::new(spec.build_model()?);
-    let test_model = evaluate::test_model(&model, cfg.train.test_episode_secs)?;
-    let threads = if cfg.train.threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        cfg.train.threads
-    };
-    // The environments step in rayon's global pool; a second build (tests) keeps the first.
-    let _ = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build_global();
-    tch::set_num_threads(threads as i32);
-    let seed = cfg.train.seed;
-
-    // The agent, and for a resumed run its saved state (which also holds the trainer's: the
-    // iteration that seeds the environments below).
-    let new_agent = || {
-        tch::manual_seed(seed as i64);
-        ppo::Agent::new(ppo_cfg.clone(), adapter::spaces(&model))
-    };
-    let mut agent = new_agent()?;
-    let mut state = TrainerState::default();
-    if resuming {
-        let extra = agent.load_state(&dir.state().join("agent.pt"))?;
-        state = trainer_state(extra, &dir)?;
-        if state.iteration == 0 {
-            // Saved before its first iteration: nothing was learnt, start afresh.
-            agent = new_agent()?;
-        }
     }
-    let resumed = state.iteration > 0;
-    let mut envs = SimEnvs::new(
-        model.clone(),
-        cfg.train.num_envs,
-        iter_seed(seed, state.iteration, 1),
-    )?;
-    let mut rollout = ppo::Rollout::new(
-        ppo_cfg.steps_per_env,
-        cfg.train.num_envs,
-        model.obs_dim(),
-        model.act_dim(),
-    );
+}
 
-    // The run folder.
-    std::fs::create_dir_all(dir.checkpoints())?;
-    std::fs::create_dir_all(dir.state())?;
-    if resumed {
-        remove_stale_temporaries(&dir)?;
-    }
-    // What config.toml holds; the checkpoints' hash and clip name come from it, so that they
-    // are the same in every session of a run, wherever it was started from.
-    let stored = portable(&cfg, &dir.root);
-    if !resumed {
-        write_atomic(&dir.config(), config_text(&stored)?.as_bytes())?;
-        write_atomic(&dir.metrics(), b"")?;
-    } else {
-        // Keep the metrics of the iterations the saved state covers.
-        let text = std::fs::read_to_string(dir.metrics()).unwrap_or_default();
-        let kept: String = text
-            .lines()
-            .filter(|l| {
-                serde_json::from_str::<serde_json::Value>(l)
-                    .ok()
-                    .and_then(|v| v["iteration"].as_u64())
-                    .is_some_and(|i| i <= state.iteration)
-            })
-            .map(|l| format!("{l}\n"))
-            .collect();
-        write_atomic(&dir.metrics(), kept.as_bytes())?;
-    }
-    let mut metrics = std::fs::OpenOptions::new()
-        .append(true)
-        .open(dir.metrics())
-        .with_context(|| format!("opening {}", dir.metrics().display()))?;
-    let hash = stored.hash()?;
-    let meta = BTreeMap::from([
-        ("character".to_string(), model.character.name.clone()),
-        (
-            "motion".to_string(),
-            stored.motion.file.display().to_string(),
-        ),
-        ("sim_hz".to_string(), cfg.sim.sim_hz.to_string()),
-        ("control_hz".to_string(), cfg.sim.control_hz.to_string()),
-        (
-            "action_mode".to_string(),
-            format!("{:?}", cfg.sim.action_mode).to_lowercase(),
-        ),
-        ("run".to_string(), cfg.name()),
-    ]);
-
+/// Set by Ctrl-C, SIGTERM and SIGHUP: the loop stops after the current iteration.
+fn stop_flag() -> Arc<AtomicBool> {
     let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // A second handler registration (tests running several trainings) is harmless.
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
+    let flag = stop.clone();
+    // A second handler registration (tests running several trainings) is harmless.
+    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    stop
+}
 
-    let bar = indicatif::ProgressBar::new(cfg.train.max_samples);
+/// The progress bar over the run's sample budget.
+fn progress_bar(t: &Trainer) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(t.cfg.train.max_samples);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
             "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} samples  {msg}  ETA {eta}",
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    bar.set_position(state.samples);
-    println!(
-        "trainer: {} run {} ({} envs, {} threads, {} Hz physics, ppo preset {}){}",
-        if resumed { "resuming" } else { "starting" },
-        dir.root.display(),
-        cfg.train.num_envs,
-        threads,
-        cfg.sim.sim_hz,
-        ppo_cfg.preset,
-        if resumed {
-            format!(
-                " at iteration {}, {} samples",
-                state.iteration, state.samples
-            )
-        } else {
-            String::new()
-        }
-    );
+    bar.set_position(t.state.samples);
+    bar
+}
 
-    if !resumed {
-        // Seed the observation normaliser with one rollout before the first update
-        // (DeepMimic's initial samples), so that the first update does not see raw inputs.
-        let mut rng = Pcg64Mcg::seed_from_u64(iter_seed(seed, 0, 4));
-        rollout.collect(&agent, &mut envs, 1.0, &mut rng)?;
-        agent.norm.update(rollout.observations(), rollout.len());
-        agent.refresh_norm();
-        state.samples += rollout.len() as u64;
-        let _ = envs.take_stats();
+/// Everything a training run holds between iterations.
+struct Trainer {
+    cfg: RunConfig,
+    ppo_cfg: ppo::Resolved,
+    dir: RunFolder,
+    test_model: Arc<sim::EnvModel>,
+    seed: u64,
+    agent: ppo::Agent,
+    state: TrainerState,
+    envs: SimEnvs,
+    rollout: ppo::Rollout,
+    metrics: std::fs::File,
+    hash: String,
+    meta: BTreeMap<String, String>,
+    session_start: Instant,
+    wall_before: f64,
+}
+
+impl Trainer {
+    /// Builds the environments, the agent (restoring its saved state on a resume), the
+    /// vectorised environments seeded from (seed, iteration), and the run folder; prints the
+    /// start line.
+    fn new(cfg: RunConfig, dir: RunFolder, resuming: bool) -> Result<Self> {
+        let ppo_cfg = cfg.ppo.resolve()?;
+        let mut spec = cfg.env_spec();
+        spec.episode.time_limit_secs = cfg.train.episode_secs;
+        let model = Arc::new(spec.build_model()?);
+        let test_model = evaluate::test_model(&model, cfg.train.test_episode_secs)?;
+        let threads = set_threads(cfg.train.threads);
+        let seed = cfg.train.seed;
+        // The agent, and for a resumed run its saved state (which also holds the trainer's:
+        // the iteration that seeds the environments below).
+        let new_agent = || {
+            tch::manual_seed(seed as i64);
+            ppo::Agent::new(ppo_cfg.clone(), adapter::spaces(&model))
+        };
+        let mut agent = new_agent()?;
+        let mut state = TrainerState::default();
+        if resuming {
+            let extra = agent.load_state(&dir.agent_state())?;
+            state = trainer_state(extra, &dir)?;
+            if state.iteration == 0 {
+                // Saved before its first iteration: nothing was learnt, start afresh.
+                agent = new_agent()?;
+            }
+        }
+        let envs = SimEnvs::new(
+            model.clone(),
+            cfg.train.num_envs,
+            iter_seed(seed, state.iteration, 1),
+        )?;
+        let rollout = ppo::Rollout::new(
+            ppo_cfg.steps_per_env,
+            cfg.train.num_envs,
+            model.obs_dim(),
+            model.act_dim(),
+        );
+        let (stored, metrics) = prepare_folder(&cfg, &dir, state.iteration)?;
+        let hash = stored.hash()?;
+        let meta = checkpoint_meta(&cfg, &stored, &model);
+        let resumed = state.iteration > 0;
+        println!(
+            "trainer: {} run {} ({} envs, {} threads, {} Hz physics, ppo preset {}){}",
+            if resumed { "resuming" } else { "starting" },
+            dir.root.display(),
+            cfg.train.num_envs,
+            threads,
+            cfg.sim.sim_hz,
+            ppo_cfg.preset,
+            if resumed {
+                format!(
+                    " at iteration {}, {} samples",
+                    state.iteration, state.samples
+                )
+            } else {
+                String::new()
+            }
+        );
+        let wall_before = state.wall_secs;
+        Ok(Self {
+            cfg,
+            ppo_cfg,
+            dir,
+            test_model,
+            seed,
+            agent,
+            state,
+            envs,
+            rollout,
+            metrics,
+            hash,
+            meta,
+            session_start: Instant::now(),
+            wall_before,
+        })
     }
-    let session_start = Instant::now();
-    let wall_before = state.wall_secs;
-    let mut last_test: Option<EvalReport> = state.last_test.clone();
-    let save = |agent: &ppo::Agent, state: &TrainerState, name: &str| -> Result<()> {
-        let ck = agent.to_checkpoint(state.iteration, state.samples, &hash, meta.clone())?;
-        ck.save(&dir.checkpoints().join(name))
-            .with_context(|| format!("saving {name}"))
-    };
-    while state.samples < cfg.train.max_samples {
-        if stop.load(Ordering::SeqCst) {
-            break;
+
+    fn resumed(&self) -> bool {
+        self.state.iteration > 0
+    }
+
+    /// Seeds the observation normaliser with one rollout before the first update
+    /// (DeepMimic's initial samples), so that the first update does not see raw inputs.
+    fn seed_normaliser(&mut self) -> Result<()> {
+        let mut rng = Pcg64Mcg::seed_from_u64(iter_seed(self.seed, 0, 4));
+        self.rollout
+            .collect(&self.agent, &mut self.envs, 1.0, &mut rng)?;
+        self.agent
+            .norm
+            .update(self.rollout.observations(), self.rollout.len());
+        self.agent.refresh_norm();
+        self.state.samples += self.rollout.len() as u64;
+        let _ = self.envs.take_stats();
+        // The clock starts here, as it always has.
+        self.session_start = Instant::now();
+        Ok(())
+    }
+
+    /// The sample budget, or the time budget when one is set, is spent.
+    fn budget_spent(&self) -> bool {
+        self.state.samples >= self.cfg.train.max_samples
+            || (self.cfg.train.max_minutes > 0.0
+                && self.state.wall_secs >= self.cfg.train.max_minutes * 60.0)
+    }
+
+    /// At a save point (every [`STATE_SAVE_EVERY_ITERS`] iterations, where a resumed run
+    /// starts): every environment starts over from a stream of (seed, iteration), so that
+    /// the saved agent and counters are the whole state of training here and a run resumed
+    /// from this save goes on bit for bit as this one does. The episodes in progress are
+    /// dropped (their steps so far are already learnt from).
+    fn restart_at_save_point(&mut self) {
+        if self.state.iteration > 0 && self.state.iteration.is_multiple_of(STATE_SAVE_EVERY_ITERS) {
+            self.envs
+                .venv
+                .restart(iter_seed(self.seed, self.state.iteration, 1));
+            self.rollout.restart();
         }
-        if cfg.train.max_minutes > 0.0 && state.wall_secs >= cfg.train.max_minutes * 60.0 {
-            break;
-        }
-        if state.iteration > 0 && state.iteration.is_multiple_of(STATE_SAVE_EVERY_ITERS) {
-            // The state was saved after this iteration (or is where a resumed run starts):
-            // every environment starts over from a stream of (seed, iteration), so that the
-            // saved agent and counters are the whole state of training here, and a run
-            // resumed from this save goes on bit for bit as this one does. The episodes in
-            // progress are dropped (their steps so far are already learnt from).
-            envs.venv.restart(iter_seed(seed, state.iteration, 1));
-            rollout.restart();
-        }
-        let iter_start = Instant::now();
+    }
+
+    /// One rollout of every environment, then one PPO update on it and the normaliser's.
+    fn rollout_and_update(&mut self) -> Result<Iteration> {
+        let started = Instant::now();
+        let (cfg, ppo_cfg) = (&self.cfg, &self.ppo_cfg);
+        let samples = self.state.samples;
         let limit = cfg
             .train
             .curriculum
             .as_ref()
-            .map_or(cfg.train.episode_secs, |c| c.limit_secs(state.samples));
-        envs.venv.set_time_limit_secs(limit);
-        let x = (state.samples as f64 / ppo_cfg.exploration_anneal_samples.max(1) as f64).min(1.0);
+            .map_or(cfg.train.episode_secs, |c| c.limit_secs(samples));
+        self.envs.venv.set_time_limit_secs(limit);
+        let x = (samples as f64 / ppo_cfg.exploration_anneal_samples.max(1) as f64).min(1.0);
         let rate =
             ppo_cfg.exploration_start + (ppo_cfg.exploration_end - ppo_cfg.exploration_start) * x;
-        let mut rng = Pcg64Mcg::seed_from_u64(iter_seed(seed, state.iteration, 2));
-        let phys0 = envs.venv.counters().physics_nanos;
-        rollout.collect(&agent, &mut envs, rate, &mut rng)?;
-        let physics_cpu_secs = 1e-9 * (envs.venv.counters().physics_nanos - phys0) as f64;
-        let rollout_secs = iter_start.elapsed().as_secs_f64();
-        let batch = rollout.to_batch(ppo_cfg.gamma, ppo_cfg.lambda);
+        let mut rng = Pcg64Mcg::seed_from_u64(iter_seed(self.seed, self.state.iteration, 2));
+        let phys0 = self.envs.venv.counters().physics_nanos;
+        self.rollout
+            .collect(&self.agent, &mut self.envs, rate, &mut rng)?;
+        let physics_cpu_secs = 1e-9 * (self.envs.venv.counters().physics_nanos - phys0) as f64;
+        let rollout_secs = started.elapsed().as_secs_f64();
+        let batch = self.rollout.to_batch(ppo_cfg.gamma, ppo_cfg.lambda);
         let t_update = Instant::now();
-        let upd = agent.update(&batch, |n| ppo::rollout::permutation(n, &mut rng));
-        agent.norm.update(&batch.obs, batch.len());
-        agent.refresh_norm();
+        let update = self
+            .agent
+            .update(&batch, |n| ppo::rollout::permutation(n, &mut rng));
+        self.agent.norm.update(&batch.obs, batch.len());
+        self.agent.refresh_norm();
         let update_secs = t_update.elapsed().as_secs_f64();
-        state.iteration += 1;
-        state.samples += rollout.len() as u64;
-        let stats = envs.take_stats();
+        self.state.iteration += 1;
+        self.state.samples += self.rollout.len() as u64;
         // The episodes the batch learns from: an exploded (Invalid) episode's samples are
         // left out of the batch, so it is left out of these means too (and counted in
         // `invalid_episodes`). Null when no such episode ended in this iteration.
-        let episodes: Vec<&ppo::rollout::Episode> = rollout
+        let episodes: Vec<&ppo::rollout::Episode> = self
+            .rollout
             .episodes
             .iter()
             .filter(|e| e.end != ppo::StepEnd::Discard)
@@ -359,207 +378,162 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
             (!episodes.is_empty())
                 .then(|| episodes.iter().map(|e| f(e)).sum::<f64>() / episodes.len() as f64)
         };
-        let train_return = mean_of(|e| e.ret);
-        let ep_len = mean_of(|e| e.len as f64);
-        let ends = (stats.falls + stats.time_limits + stats.successes + stats.invalid).max(1);
+        Ok(Iteration {
+            samples,
+            len: self.rollout.len(),
+            stats: self.envs.take_stats(),
+            train_return: mean_of(|e| e.ret),
+            episode_len: mean_of(|e| e.len as f64),
+            update,
+            explained_variance: batch.explained_variance(),
+            exploration_rate: rate,
+            time_limit_secs: limit,
+            started,
+            rollout_secs,
+            physics_cpu_secs,
+            inference_secs: self.rollout.inference_secs,
+            env_secs: self.rollout.env_secs,
+            update_secs,
+        })
+    }
 
-        // The budget check at the loop's top will stop after this iteration: test it too, so
-        // that a run always ends with a fresh test of its final policy.
-        state.wall_secs = wall_before + session_start.elapsed().as_secs_f64();
-        let final_iteration = state.samples >= cfg.train.max_samples
-            || (cfg.train.max_minutes > 0.0 && state.wall_secs >= cfg.train.max_minutes * 60.0);
-        let mut test_secs = 0.0;
-        if state.iteration == 1
-            || state.iteration.is_multiple_of(cfg.train.test_every_iters)
-            || final_iteration
+    fn clock(&mut self) {
+        self.state.wall_secs = self.wall_before + self.session_start.elapsed().as_secs_f64();
+    }
+
+    /// The test phase, at iteration 1, every `test_every_iters` and at the last iteration
+    /// (the budget check will stop after this one: a run always ends with a fresh test of
+    /// its final policy). Keeps the best checkpoint. Returns its seconds (0: no test).
+    fn test_phase(&mut self) -> Result<f64> {
+        self.clock();
+        let i = self.state.iteration;
+        if !(i == 1 || i.is_multiple_of(self.cfg.train.test_every_iters) || self.budget_spent()) {
+            return Ok(0.0);
+        }
+        let t0 = Instant::now();
+        let report = test(
+            &self.agent,
+            &self.test_model,
+            self.cfg.train.test_episodes,
+            iter_seed(self.seed, i, 3),
+        )?;
+        let secs = t0.elapsed().as_secs_f64();
+        if self
+            .state
+            .best_test_return
+            .is_none_or(|b| report.mean_return > b)
         {
-            let t0 = Instant::now();
-            let report = test(
-                &agent,
-                &test_model,
-                cfg.train.test_episodes,
-                iter_seed(seed, state.iteration, 3),
-            )?;
-            test_secs = t0.elapsed().as_secs_f64();
-            if state
-                .best_test_return
-                .is_none_or(|b| report.mean_return > b)
-            {
-                state.best_test_return = Some(report.mean_return);
-                save(&agent, &state, "best.safetensors")?;
-            }
-            state.last_test = Some(report.clone());
-            last_test = Some(report);
+            self.state.best_test_return = Some(report.mean_return);
+            self.save(run_folder::BEST)?;
         }
-        state.wall_secs = wall_before + session_start.elapsed().as_secs_f64();
-        let iter_secs = iter_start.elapsed().as_secs_f64();
-        let terms: Vec<f64> = stats
-            .terms
-            .iter()
-            .map(|t| t / stats.steps.max(1) as f64)
-            .collect();
-        let line = serde_json::json!({
-            "iteration": state.iteration,
-            "samples": state.samples,
-            "wall_secs": state.wall_secs,
-            "samples_per_s": rollout.len() as f64 / iter_secs,
-            "train_return": train_return,
-            "test_return": last_test.as_ref().map(|t| t.mean_return),
-            "normalized_return": last_test.as_ref().map(|t| t.normalized_return),
-            "test_episode_len": last_test.as_ref().map(|t| t.episode_len_mean),
-            "tested": test_secs > 0.0,
-            "episode_len_mean": ep_len,
-            "fall_rate": stats.falls as f64 / ends as f64,
-            "invalid_episodes": stats.invalid,
-            "reward_pose": terms[0], "reward_vel": terms[1], "reward_end_effector": terms[2],
-            "reward_root": terms[3], "reward_com": terms[4],
-            "actor_loss": upd.actor_loss, "critic_loss": upd.critic_loss, "bound_loss": upd.bound_loss,
-            "approx_kl": upd.approx_kl, "clip_fraction": upd.clip_fraction,
-            "minibatch_dropped_samples": upd.dropped_samples,
-            "explained_variance": batch.explained_variance(),
-            "actor_lr": upd.actor_lr, "exploration_rate": rate, "time_limit_secs": limit,
-            "secs_rollout": rollout_secs, "secs_physics_cpu": physics_cpu_secs,
-            "secs_inference": rollout.inference_secs, "secs_env": rollout.env_secs,
-            "secs_update": update_secs, "secs_test": test_secs,
-        });
-        // One write of the whole line: a hard kill leaves the line complete or absent.
-        metrics
-            .write_all(format!("{line}\n").as_bytes())
-            .and_then(|()| metrics.flush())
-            .with_context(|| format!("writing {}", dir.metrics().display()))?;
+        self.state.last_test = Some(report);
+        Ok(secs)
+    }
+
+    /// The iteration's metrics row.
+    fn metrics_row(&mut self, it: &Iteration, test_secs: f64) -> MetricsRow {
+        self.clock();
+        crate::metrics_row::build(&self.state, it, test_secs)
+    }
+
+    /// Appends `row` to metrics.jsonl in one write (a hard kill leaves it complete or absent).
+    fn log(&mut self, row: &MetricsRow) -> Result<()> {
+        self.metrics
+            .write_all(row.to_line().as_bytes())
+            .and_then(|()| self.metrics.flush())
+            .with_context(|| format!("writing {}", self.dir.metrics().display()))
+    }
+
+    /// The checkpoints of this iteration: the state and `latest` at a save point, those kept
+    /// at sample counts first reached in it, and the periodic one. `samples_before` is the
+    /// count before this iteration.
+    fn checkpoint(&self, samples_before: u64) -> Result<()> {
+        let state = &self.state;
         if state.iteration.is_multiple_of(STATE_SAVE_EVERY_ITERS) {
-            save_state(&agent, &state, &dir)?;
-            save(&agent, &state, "latest.safetensors")?;
+            save_state(&self.agent, state, &self.dir)?;
+            self.save(run_folder::LATEST)?;
         }
-        // The samples before this iteration; iteration 1 also counts the normaliser's rollout,
-        // so a count inside it is kept at iteration 1.
-        let samples_before = if state.iteration == 1 {
+        // Iteration 1 also counts the normaliser's rollout, so a count inside it is kept at
+        // iteration 1.
+        let before = if state.iteration == 1 {
             0
         } else {
-            state.samples - rollout.len() as u64
+            samples_before
         };
-        for &at in &cfg.train.keep_at_samples {
+        for &at in &self.cfg.train.keep_at_samples {
             // The first iteration at or past `at` (a resumed run has kept the earlier ones).
-            if state.samples >= at && samples_before < at {
-                save(&agent, &state, &milestone_name(at))?;
+            if state.samples >= at && before < at {
+                self.save(&run_folder::samples_checkpoint(at))?;
             }
         }
         if state
             .iteration
-            .is_multiple_of(cfg.train.checkpoint_every_iters)
+            .is_multiple_of(self.cfg.train.checkpoint_every_iters)
         {
-            save(
-                &agent,
-                &state,
-                &format!("iter_{:06}.safetensors", state.iteration),
-            )?;
+            self.save(&run_folder::iteration_checkpoint(state.iteration))?;
         }
-        bar.set_position(state.samples.min(cfg.train.max_samples));
-        bar.set_message(format!(
-            "it {}  {:.0} samples/s  NR {}  len {:.0}",
-            state.iteration,
-            rollout.len() as f64 / iter_secs,
-            last_test
-                .as_ref()
-                .map_or("-".to_string(), |t| format!("{:.3}", t.normalized_return)),
-            ep_len.unwrap_or(0.0)
-        ));
+        Ok(())
     }
-    bar.finish_and_clear();
-    save_state(&agent, &state, &dir)?;
-    save(&agent, &state, "latest.safetensors")?;
-    let how = if stop.load(Ordering::SeqCst) {
-        "interrupted"
-    } else {
-        "finished"
-    };
-    println!(
-        "trainer: {how} at iteration {}, {} samples, {:.1} min; checkpoint {}{}",
-        state.iteration,
-        state.samples,
-        state.wall_secs / 60.0,
-        dir.latest().display(),
-        last_test.map_or(String::new(), |t| format!(
-            "; last test: normalized return {:.3}",
-            t.normalized_return
-        ))
-    );
-    if how == "interrupted" {
+
+    /// Writes the policy checkpoint `checkpoints/<name>`.
+    fn save(&self, name: &str) -> Result<()> {
+        let ck = self.agent.to_checkpoint(
+            self.state.iteration,
+            self.state.samples,
+            &self.hash,
+            self.meta.clone(),
+        )?;
+        ck.save(&self.dir.checkpoint(name))
+            .with_context(|| format!("saving {name}"))
+    }
+
+    /// Saves the state and `latest`, and says how the run ended (and how to continue it).
+    fn finish(&self, interrupted: bool) -> Result<()> {
+        save_state(&self.agent, &self.state, &self.dir)?;
+        self.save(run_folder::LATEST)?;
+        let how = if interrupted {
+            "interrupted"
+        } else {
+            "finished"
+        };
         println!(
-            "trainer: continue with `trainer --resume {}`",
-            dir.root.display()
+            "trainer: {how} at iteration {}, {} samples, {:.1} min; checkpoint {}{}",
+            self.state.iteration,
+            self.state.samples,
+            self.state.wall_secs / 60.0,
+            self.dir.latest().display(),
+            self.state
+                .last_test
+                .as_ref()
+                .map_or(String::new(), |t| format!(
+                    "; last test: normalized return {:.3}",
+                    t.normalized_return
+                ))
         );
-    }
-    Ok(())
-}
-
-/// The checkpoint kept at the first iteration that reaches `samples` samples
-/// (`[train] keep_at_samples`).
-pub fn milestone_name(samples: u64) -> String {
-    format!("samples_{samples}.safetensors")
-}
-
-/// The configuration as config.toml stores it: the character and clip paths written so that
-/// the run folder stays valid when moved (see `runspec::paths::portable`).
-fn portable(cfg: &RunConfig, run_dir: &Path) -> RunConfig {
-    let mut spec = cfg.env_spec();
-    spec.make_portable(run_dir);
-    let mut out = cfg.clone();
-    out.character = spec.character;
-    out.motion = spec.motion;
-    out
-}
-
-/// config.toml's text.
-fn config_text(stored: &RunConfig) -> Result<String> {
-    Ok(format!(
-        "# The resolved configuration of this run, written by `trainer` before its first step.\n\
-         # Relative paths: to this folder when the file is inside it, else to the deepmimic-rs\n\
-         # repository root.\n{}",
-        toml::to_string(stored)?
-    ))
-}
-
-/// Saves the resumable state. The trainer's state travels inside `state/agent.pt` with the
-/// agent's, so the two are always of the same iteration, whenever the process is killed;
-/// `state/trainer.json` repeats it for people and scripts.
-fn save_state(agent: &ppo::Agent, state: &TrainerState, dir: &RunDir) -> Result<()> {
-    let json = serde_json::to_string_pretty(state)?;
-    agent.save_state(&dir.state().join("agent.pt"), json.as_bytes())?;
-    write_atomic(&dir.state().join("trainer.json"), json.as_bytes())
-}
-
-/// Removes the temporary files a killed run left behind (`.NAME.tmpPID`, see
-/// `atomic_write`): their targets still hold the last complete contents.
-fn remove_stale_temporaries(dir: &RunDir) -> Result<()> {
-    for folder in [dir.root.clone(), dir.checkpoints(), dir.state()] {
-        for entry in
-            std::fs::read_dir(&folder).with_context(|| format!("reading {}", folder.display()))?
-        {
-            let path = entry?.path();
-            let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
-            if name.is_some_and(|n| n.starts_with('.') && n.contains(".tmp")) && path.is_file() {
-                std::fs::remove_file(&path)
-                    .with_context(|| format!("removing {}", path.display()))?;
-            }
+        if interrupted {
+            println!(
+                "trainer: continue with `trainer --resume {}`",
+                self.dir.root.display()
+            );
         }
+        Ok(())
     }
-    Ok(())
 }
 
-/// The trainer's state of a run folder: the `extra` bytes of `state/agent.pt` (see
-/// [`save_state`]), or `state/trainer.json` for a state saved before it travelled with the
-/// agent.
-fn trainer_state(extra: Option<Vec<u8>>, dir: &RunDir) -> Result<TrainerState> {
-    match extra {
-        Some(bytes) => serde_json::from_slice(&bytes).context("state/agent.pt: trainer state"),
-        None => {
-            let path = dir.state().join("trainer.json");
-            let text = std::fs::read_to_string(&path)
-                .with_context(|| format!("reading {}", path.display()))?;
-            serde_json::from_str(&text).context("state/trainer.json")
-        }
-    }
+/// Threads for the environments (rayon's global pool) and libtorch: `threads`, or one per
+/// core when 0.
+fn set_threads(threads: usize) -> usize {
+    let threads = if threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        threads
+    };
+    // A second build (tests running several trainings) keeps the first.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global();
+    tch::set_num_threads(threads as i32);
+    threads
 }
 
 /// The test phase with the agent's deterministic policy.

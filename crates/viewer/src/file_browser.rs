@@ -38,7 +38,7 @@ pub fn list(dir: &Path) -> std::io::Result<Vec<Entry>> {
         let path = e?.path();
         let is_dir = path.is_dir();
         if is_dir || wanted(&path) {
-            let is_run = is_dir && path.join("config.toml").is_file();
+            let is_run = is_dir && runspec::RunFolder::is_run_folder(&path);
             out.push(Entry {
                 path,
                 is_dir,

@@ -110,7 +110,9 @@ impl Session {
                 run_dir,
                 checkpoint,
             } => {
-                let spec = runspec::EnvSpec::load_run_file(&run_dir.join("config.toml"))?;
+                let spec = runspec::EnvSpec::load_run_file(
+                    &runspec::RunFolder::new(run_dir.as_path()).config(),
+                )?;
                 let built = viewing_model(spec)?;
                 let policy = policy::Policy::load(checkpoint)?;
                 check_fits(&policy, &built.0, checkpoint)?;

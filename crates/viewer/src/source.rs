@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 
+use runspec::RunFolder;
 pub use runspec::{MetricsRow, read_metrics};
 
 /// A resolved thing to show.
@@ -31,8 +32,8 @@ impl Source {
     /// clip played on the default character.
     pub fn from_path(path: &Path) -> Result<Self> {
         if path.is_dir() {
-            let checkpoint = path.join("checkpoints/latest.safetensors");
-            if !path.join("config.toml").is_file() {
+            let checkpoint = RunFolder::new(path).latest();
+            if !RunFolder::is_run_folder(path) {
                 return Err(Error::Path {
                     path: path.to_owned(),
                     msg: "not a run folder: no config.toml (the trainer writes runs/<name>/ \
@@ -61,7 +62,7 @@ impl Source {
             let run_dir = path
                 .parent()
                 .and_then(Path::parent)
-                .filter(|r| r.join("config.toml").is_file())
+                .filter(|r| RunFolder::is_run_folder(r))
                 .ok_or_else(|| Error::Path {
                     path: path.to_owned(),
                     msg: "a checkpoint must sit in <run folder>/checkpoints/ beside the run's \
