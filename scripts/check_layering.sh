@@ -9,6 +9,7 @@
 #   ppo      learning: no physics, no GPU
 #   trainer  the binary: no GPU
 #   viewer   the app: never libtorch
+#   test_data  where the tests find their data: depends on nothing of the project
 #   fuzz     the reader fuzzer: the readers only (no learning, no GPU; the trainer's own
 #            run.toml reader is fuzzed by a trainer test)
 #
@@ -27,6 +28,7 @@ rules=(
   "trainer:wgpu egui eframe viewer"
   "viewer:tch torch-sys ppo trainer"
   "fuzz:tch torch-sys wgpu egui eframe ppo viewer trainer"
+  "test_data:motion sim policy runspec ppo trainer viewer rapier3d tch torch-sys wgpu egui eframe"
 )
 
 members=$(cargo metadata --no-deps --format-version 1 --offline \

@@ -251,6 +251,10 @@ fn malformed_bvh_files_are_rejected() {
                 "numbers in a frame (one per channel)",
             ),
             (
+                "frames_claim_a_billion.bvh",
+                "'Frames: 1000000000' but the file has 3 frame lines",
+            ),
+            (
                 "frames_3_but_2_lines.bvh",
                 "'Frames: 3' but the file has 2 frame lines",
             ),

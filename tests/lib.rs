@@ -2,24 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-/// The repository root.
-pub fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// `../shared/data` beside the repository, or `None` after printing why the caller skips.
-pub fn shared_data(test: &str) -> Option<PathBuf> {
-    let dir = repo_root().join("../shared/data");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        println!(
-            "SKIP {test}: {} is absent (the shared data set is not beside this checkout)",
-            dir.display()
-        );
-        None
-    }
-}
+pub use test_data::{repo_root, shared_data};
 
 /// The project's humanoid.
 pub fn humanoid() -> motion::Character {

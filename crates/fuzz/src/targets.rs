@@ -13,16 +13,16 @@ use crate::harness::Target;
 pub struct SeedDirs {
     /// The repository root.
     pub repo: PathBuf,
-    /// The shared data set (`../shared/data`), when present.
+    /// The shared data set beside the checkout (`test_data::shared_dir`), when present.
     pub shared: Option<PathBuf>,
 }
 
 impl SeedDirs {
-    /// The repository this crate was built from, and `../shared/data` beside it if present.
+    /// The repository this crate was built from, and the shared data set if present.
     pub fn find() -> Result<Self, String> {
         let repo = runspec::paths::repo_root()
             .ok_or("the repository this fuzzer was built from is gone")?;
-        let shared = repo.join("../shared/data");
+        let shared = test_data::shared_dir();
         Ok(Self {
             shared: shared.is_dir().then_some(shared),
             repo,

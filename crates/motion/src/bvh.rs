@@ -346,7 +346,10 @@ impl Bvh {
         if num_frames == 0 {
             return Err(lines.err(n, "the file has no frames (Frames: 0)"));
         }
-        let mut frames = Vec::with_capacity(num_frames);
+        // Room for the frame lines the file has, not for what its header claims: a header of
+        // 'Frames: 1000000000' asked for 24 GB here before a line was read (found by the
+        // fuzzer, tests/corpus/bvh/frames_claim_a_billion.bvh).
+        let mut frames = Vec::with_capacity(num_frames.min(lines.lines.len() - lines.pos));
         while let Some((n, t)) = lines.peek().cloned() {
             lines.pos += 1;
             if frames.len() == num_frames {

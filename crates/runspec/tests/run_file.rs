@@ -5,13 +5,11 @@
     reason = "test code: a failed unwrap is a failed test"
 )]
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use runspec::{EnvSpec, Error};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use test_data::repo_root as repo;
 
 #[test]
 fn shipped_walk_toml_builds_the_humanoid_environment() {

@@ -11,13 +11,7 @@ use common::{repo, trainer};
 use std::path::PathBuf;
 
 fn shared(test: &str) -> Option<PathBuf> {
-    let dir = repo().join("../shared/data");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        println!("SKIP {test}: {} is absent", dir.display());
-        None
-    }
+    test_data::shared_data(test)
 }
 
 #[test]

@@ -140,14 +140,7 @@ fn known_pose_lands_where_the_camera_projects_it() {
 
 #[test]
 fn headless_strip_through_egui_shows_the_clip_in_every_frame() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let Some(clip) = [
-        root.join("data/motions/humanoid3d_walk.txt"),
-        root.join("../shared/data/deepmimic/motions/humanoid3d_walk.txt"),
-    ]
-    .into_iter()
-    .find(|p| p.is_file()) else {
-        println!("SKIP headless_strip: no humanoid3d_walk.txt (run scripts/setup-data.sh)");
+    let Some(clip) = test_data::deepmimic_clip("headless_strip", "humanoid3d_walk.txt") else {
         return;
     };
     let gpu = Gpu::new().unwrap_or_else(|e| panic!("{e}"));

@@ -22,17 +22,7 @@ fn snapshot_options() -> SnapshotOptions {
 }
 
 fn walk_clip(test: &str) -> Option<PathBuf> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let p = [
-        root.join("data/motions/humanoid3d_walk.txt"),
-        root.join("../shared/data/deepmimic/motions/humanoid3d_walk.txt"),
-    ]
-    .into_iter()
-    .find(|p| p.is_file());
-    if p.is_none() {
-        println!("SKIP {test}: no humanoid3d_walk.txt (run scripts/setup-data.sh)");
-    }
-    p
+    test_data::deepmimic_clip(test, "humanoid3d_walk.txt")
 }
 
 #[test]

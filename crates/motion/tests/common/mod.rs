@@ -5,48 +5,13 @@
     reason = "test code: a failed unwrap is a failed test"
 )]
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use glam::{Quat, Vec3};
 use motion::Character;
 
-/// The repository root.
-pub fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// `../shared/data` beside the repository, or `None` after printing why the test is skipped.
-pub fn shared_data(test: &str) -> Option<PathBuf> {
-    let dir = repo_root().join("../shared/data");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        println!(
-            "SKIP {test}: {} is absent (the shared data set is not beside this checkout)",
-            dir.display()
-        );
-        None
-    }
-}
-
-/// DeepMimic's clip `name` (e.g. `humanoid3d_walk.txt`): from data/motions, which the set-up
-/// fills, else from `../shared/data/deepmimic/motions`, else `None` after printing why the test
-/// is skipped.
-pub fn deepmimic_clip(test: &str, name: &str) -> Option<PathBuf> {
-    let candidates = [
-        repo_root().join("data/motions").join(name),
-        repo_root()
-            .join("../shared/data/deepmimic/motions")
-            .join(name),
-    ];
-    let found = candidates.iter().find(|p| p.is_file()).cloned();
-    if found.is_none() {
-        println!(
-            "SKIP {test}: {name} is in neither data/motions (run scripts/setup-data.sh) nor ../shared/data"
-        );
-    }
-    found
-}
+#[allow(unused_imports, reason = "each test file uses a different subset")]
+pub use test_data::{deepmimic_clip, repo_root, shared_data};
 
 /// Our humanoid definition.
 pub fn humanoid() -> Character {

@@ -5,16 +5,13 @@
     reason = "test code: a failed unwrap is a failed test"
 )]
 
-use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use motion::{Character, MotionClip};
 use sim::{EnvModel, EpisodeConfig, RewardConfig, SimConfig};
 
-/// The repository root.
-pub fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+#[allow(unused_imports, reason = "each test file uses a different subset")]
+pub use test_data::repo_root;
 
 /// Our humanoid definition (in git).
 pub fn humanoid() -> Character {
@@ -22,25 +19,12 @@ pub fn humanoid() -> Character {
 }
 
 /// A DeepMimic humanoid clip by short name (`walk`, `run`, …): the copy `scripts/setup-data.sh`
-/// extracts into data/motions, else the one in ../shared/data; `None` after printing why the
+/// extracts into data/motions, else the shared data set's; `None` after printing why the
 /// test is skipped when neither exists.
 pub fn clip(test: &str, name: &str) -> Option<MotionClip> {
     let file = format!("humanoid3d_{name}.txt");
-    let candidates = [
-        repo_root().join("data/motions").join(&file),
-        repo_root()
-            .join("../shared/data/deepmimic/motions")
-            .join(&file),
-    ];
-    for p in &candidates {
-        if p.is_file() {
-            return Some(motion::deepmimic::load_clip(p, &humanoid()).unwrap());
-        }
-    }
-    println!(
-        "SKIP {test}: {file} is in neither data/motions (run scripts/setup-data.sh) nor ../shared/data"
-    );
-    None
+    test_data::deepmimic_clip(test, &file)
+        .map(|p| motion::deepmimic::load_clip(&p, &humanoid()).unwrap())
 }
 
 /// The walk environment model with `sim` settings and default episode and reward.

@@ -10,10 +10,7 @@ use std::process::Command;
 
 /// The repository root.
 pub fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .canonicalize()
-        .unwrap()
+    test_data::repo_root()
 }
 
 /// Runs the trainer binary from the repository root: (success, stdout, stderr).
