@@ -277,6 +277,34 @@ mod fuzz_tests {
     use super::*;
 
     #[test]
+    fn the_fuzzers_silent_acceptances_are_errors_naming_the_key() {
+        // Each of these loaded without a word before the fuzzer found it (docs/RELIABILITY.md,
+        // "Fuzzed readers").
+        let repo = runspec::paths::repo_root().unwrap_or_else(|| panic!("no repository"));
+        let path = repo.join("data/runs/smoke.toml");
+        for (set, key) in [
+            ("train.episode_secs=inf", "train.episode_secs"),
+            ("train.max_minutes=inf", "train.max_minutes"),
+            ("train.curriculum={end_secs = inf}", "train.curriculum"),
+            (
+                "episode.pose_termination_m=-inf",
+                "episode.pose_termination_m",
+            ),
+            (
+                "reward.weights={pose = nan, vel = 0.1, end_effector = 0.1, root = 0.1, com = 0.1}",
+                "reward.weights",
+            ),
+        ] {
+            let e = RunConfig::load_with(&path, &[set.to_string()])
+                .map(|_| ())
+                .expect_err(set);
+            let msg = format!("{e:#}");
+            assert!(msg.contains(key), "{set}: {msg}");
+            assert!(msg.contains("smoke.toml"), "{set}: {msg}");
+        }
+    }
+
+    #[test]
     fn fuzz_run_toml() {
         let secs = fuzz::short_mode_secs();
         let repo = runspec::paths::repo_root().unwrap_or_else(|| panic!("no repository"));
