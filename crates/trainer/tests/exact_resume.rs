@@ -12,8 +12,6 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
 
 /// Fields that measure time, not training.
 fn timing(key: &str) -> bool {
@@ -32,13 +30,6 @@ fn metrics_rows(run: &Path) -> Vec<serde_json::Map<String, serde_json::Value>> {
             m
         })
         .collect()
-}
-
-fn lines(run: &Path) -> usize {
-    std::fs::read_to_string(run.join("metrics.jsonl"))
-        .unwrap_or_default()
-        .lines()
-        .count()
 }
 
 /// Every tensor of state/agent.pt but `extra` (the trainer's counters, with the clock).
@@ -75,24 +66,10 @@ fn a_run_killed_and_resumed_is_bitwise_the_run_never_stopped() {
     assert!(ok, "{out}\n{err}");
     std::fs::rename(&run_b, &run_a).unwrap();
 
-    let mut child = Command::new(env!("CARGO_BIN_EXE_trainer"))
-        .arg(&cfg_b)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let t0 = Instant::now();
-    while lines(&run_b) < 15 {
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "finished before the kill"
-        );
-        assert!(t0.elapsed() < Duration::from_secs(120), "no progress");
-        std::thread::sleep(Duration::from_millis(2));
-    }
+    let mut child = common::train_until_lines(&cfg_b, &run_b, 15);
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
-    let killed_at = lines(&run_b);
+    let killed_at = common::whole_metrics_lines(&run_b);
     assert!(killed_at < iterations as usize, "killed after the end");
     let (ok, out, err) = common::trainer(&["--resume", run_b.to_str().unwrap()]);
     assert!(ok, "{out}\n{err}");

@@ -13,8 +13,7 @@ mod common;
 
 use std::io::Write as _;
 use std::path::PathBuf;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
 
 /// Unmounts on drop, so that a failed assertion leaves no mount behind.
 struct Mount(PathBuf);
@@ -23,14 +22,6 @@ impl Drop for Mount {
     fn drop(&mut self) {
         let _ = Command::new("umount").arg(&self.0).status();
     }
-}
-
-fn metrics_lines(run: &std::path::Path) -> usize {
-    std::fs::read_to_string(run.join("metrics.jsonl"))
-        .unwrap_or_default()
-        .lines()
-        .filter(|l| serde_json::from_str::<serde_json::Value>(l).is_ok())
-        .count()
 }
 
 #[test]
@@ -67,19 +58,8 @@ fn a_full_disk_stops_the_run_with_a_clear_error_and_keeps_the_last_checkpoint() 
     std::fs::write(&cfg, text).unwrap();
     let run = disk.join("runs/smoke");
 
-    let mut child = Command::new(env!("CARGO_BIN_EXE_trainer"))
-        .arg(&cfg)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
     // Past the first state save (iteration 10), then fill the disk to the last byte.
-    let t0 = Instant::now();
-    while metrics_lines(&run) < 12 {
-        assert!(child.try_wait().unwrap().is_none(), "the run ended early");
-        assert!(t0.elapsed() < Duration::from_secs(120), "no progress");
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    let child = common::train_until_lines(&cfg, &run, 12);
     let filler = disk.join("filler");
     let mut f = std::fs::File::create(&filler).unwrap();
     let chunk = vec![0u8; 64 << 10];

@@ -63,3 +63,34 @@ pub fn smoke(test: &str, max_samples: u64) -> Option<(PathBuf, PathBuf)> {
     std::fs::write(&cfg, text).unwrap();
     Some((dir.clone(), cfg))
 }
+
+/// Whole (parseable) lines of `run`'s metrics.jsonl; a line being written is not counted.
+pub fn whole_metrics_lines(run: &Path) -> usize {
+    std::fs::read_to_string(run.join("metrics.jsonl"))
+        .unwrap_or_default()
+        .lines()
+        .filter(|l| serde_json::from_str::<serde_json::Value>(l).is_ok())
+        .count()
+}
+
+/// Starts the trainer on `config` (stdout and stderr piped) and returns once `run`'s
+/// metrics.jsonl holds `lines` whole lines, failing if the run ends first or makes no
+/// progress for two minutes.
+pub fn train_until_lines(config: &Path, run: &Path, lines: usize) -> std::process::Child {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_trainer"))
+        .arg(config)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while whole_metrics_lines(run) < lines {
+        assert!(child.try_wait().unwrap().is_none(), "the run ended early");
+        assert!(
+            t0.elapsed() < std::time::Duration::from_secs(120),
+            "no progress"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child
+}
