@@ -5,6 +5,7 @@
 # episodes, seed 12345). The copy is a run folder that `trainer eval` and the viewer read.
 #
 # Usage: scripts/study-ship.sh RUN_DIR DEST_DIR
+# Environment: TRAINER, a trainer binary to evaluate with (default: `cargo run --release`).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 [ "$#" -eq 2 ] || { echo "usage: scripts/study-ship.sh RUN_DIR DEST_DIR" >&2; exit 2; }
@@ -24,7 +25,12 @@ cp "$src/checkpoints/latest.safetensors" "$tmp/checkpoints/"
 for f in "$src"/checkpoints/samples_*.safetensors; do
   [ -e "$f" ] && cp "$f" "$tmp/checkpoints/"
 done
-cargo run --release --locked --quiet -p trainer -- eval "$tmp" --json --episodes 32 --seed 12345 > "$tmp/eval.json"
+if [ -n "${TRAINER:-}" ]; then
+  eval_cmd=("$TRAINER")
+else
+  eval_cmd=(cargo run --release --locked --quiet -p trainer --)
+fi
+"${eval_cmd[@]}" eval "$tmp" --json --episodes 32 --seed 12345 > "$tmp/eval.json"
 rm -rf "$dest"
 mv "$tmp" "$dest"
 trap - EXIT

@@ -151,47 +151,17 @@ pub fn fuzz(
     let started_nanos = Arc::new(AtomicU64::new(0));
     let stop = Arc::new(AtomicBool::new(false));
     let t0 = Instant::now();
-    let watchdog = {
-        let (current, started_nanos, stop) = (current.clone(), started_nanos.clone(), stop.clone());
-        let name = target.name;
-        let dir = findings_dir.map(Path::to_path_buf);
-        std::thread::Builder::new().name("fuzz-watchdog".into()).spawn(move || {
-            while !stop.load(Ordering::Relaxed) {
-                std::thread::sleep(Duration::from_millis(200));
-                let s = started_nanos.load(Ordering::Relaxed);
-                if s == 0 {
-                    continue;
-                }
-                let running = t0.elapsed().as_nanos() as u64 - s;
-                if running as f64 * 1e-9 > HANG_SECS {
-                    let input = current.lock().map(|c| c.clone()).unwrap_or_default();
-                    let path = dir
-                        .unwrap_or_else(std::env::temp_dir)
-                        .join(format!("hang-{name}.bin"));
-                    let _ = std::fs::write(&path, &input);
-                    eprintln!(
-                        "fuzz: {name}: an input has run for more than {HANG_SECS} s (a hang); saved to {}",
-                        path.display()
-                    );
-                    std::process::exit(124);
-                }
-            }
-        })
-    };
-    let previous_hook = std::panic::take_hook();
-    std::panic::set_hook(Box::new(|info| {
-        let msg = info
-            .payload()
-            .downcast_ref::<&str>()
-            .map(|s| (*s).to_string())
-            .or_else(|| info.payload().downcast_ref::<String>().cloned())
-            .unwrap_or_default();
-        let at = info
-            .location()
-            .map(|l| format!(" at {}:{}", l.file(), l.line()))
-            .unwrap_or_default();
-        PANIC_MESSAGE.with(|m| *m.borrow_mut() = Some(format!("{msg}{at}")));
-    }));
+    let watchdog = spawn_watchdog(
+        Watch {
+            current: current.clone(),
+            started_nanos: started_nanos.clone(),
+            stop: stop.clone(),
+            t0,
+        },
+        target.name,
+        findings_dir.map(Path::to_path_buf),
+    );
+    let previous_hook = capture_panics();
     let current_file = findings_dir.map(|d| d.join(format!("current-{}.bin", target.name)));
     let mut mutator = Mutator::new(seed, target.binary);
     let n_seeds = target.seeds.len();
@@ -231,28 +201,7 @@ pub fn fuzz(
         report.peak_bytes = report.peak_bytes.max(peak);
         report.largest_request = report.largest_request.max(alloc::largest_request());
         let found = |kind: FindingKind, detail: String, report: &mut Report| {
-            let count = match kind {
-                FindingKind::Panic => &mut report.panics,
-                FindingKind::Slow => &mut report.slow,
-                FindingKind::Unnamed => &mut report.unnamed,
-                FindingKind::Memory => &mut report.memory,
-                FindingKind::Silent => &mut report.silent,
-            };
-            *count += 1;
-            if *count as usize <= KEEP {
-                let saved = findings_dir.map(|d| {
-                    let p =
-                        d.join(format!("{}-{kind:?}-{}.bin", target.name, *count).to_lowercase());
-                    let _ = std::fs::write(&p, &input);
-                    p
-                });
-                report.findings.push(Finding {
-                    kind,
-                    detail,
-                    input: input.clone(),
-                    saved,
-                });
-            }
+            record_finding(report, kind, detail, &input, target.name, findings_dir);
         };
         match result {
             Err(_) => {
@@ -297,6 +246,109 @@ pub fn fuzz(
     }
     report.secs = t0.elapsed().as_secs_f64();
     report
+}
+
+/// What the watchdog thread shares with the fuzzing loop.
+struct Watch {
+    /// The input being read.
+    current: Arc<Mutex<Vec<u8>>>,
+    /// When the current input started (ns since `t0`; 0 between inputs).
+    started_nanos: Arc<AtomicU64>,
+    /// Set when fuzzing ends.
+    stop: Arc<AtomicBool>,
+    t0: Instant,
+}
+
+/// A thread that ends the process (status 124, the input saved as `hang-<name>.bin` in
+/// `dir` or the temporary folder) when one input runs past [`HANG_SECS`].
+fn spawn_watchdog(
+    watch: Watch,
+    name: &'static str,
+    dir: Option<PathBuf>,
+) -> std::io::Result<std::thread::JoinHandle<()>> {
+    let Watch {
+        current,
+        started_nanos,
+        stop,
+        t0,
+    } = watch;
+    std::thread::Builder::new()
+        .name("fuzz-watchdog".into())
+        .spawn(move || {
+            while !stop.load(Ordering::Relaxed) {
+                std::thread::sleep(Duration::from_millis(200));
+                let s = started_nanos.load(Ordering::Relaxed);
+                if s == 0 {
+                    continue;
+                }
+                let running = t0.elapsed().as_nanos() as u64 - s;
+                if running as f64 * 1e-9 > HANG_SECS {
+                    let input = current.lock().map(|c| c.clone()).unwrap_or_default();
+                    let path = dir
+                        .unwrap_or_else(std::env::temp_dir)
+                        .join(format!("hang-{name}.bin"));
+                    let _ = std::fs::write(&path, &input);
+                    eprintln!(
+                        "fuzz: {name}: an input has run for more than {HANG_SECS} s (a hang); saved to {}",
+                        path.display()
+                    );
+                    std::process::exit(124);
+                }
+            }
+        })
+}
+
+/// The panic hook while fuzzing: keeps the message and place in [`PANIC_MESSAGE`] instead
+/// of printing. Returns the hook it replaced.
+fn capture_panics() -> Box<dyn Fn(&std::panic::PanicHookInfo<'_>) + Sync + Send + 'static> {
+    let previous_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        let at = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
+        PANIC_MESSAGE.with(|m| *m.borrow_mut() = Some(format!("{msg}{at}")));
+    }));
+    previous_hook
+}
+
+/// Counts a finding of `kind` in `report`, keeping the input (and saving it in
+/// `findings_dir`) for the first [`KEEP`] of each kind.
+fn record_finding(
+    report: &mut Report,
+    kind: FindingKind,
+    detail: String,
+    input: &[u8],
+    reader: &str,
+    findings_dir: Option<&Path>,
+) {
+    let count = match kind {
+        FindingKind::Panic => &mut report.panics,
+        FindingKind::Slow => &mut report.slow,
+        FindingKind::Unnamed => &mut report.unnamed,
+        FindingKind::Memory => &mut report.memory,
+        FindingKind::Silent => &mut report.silent,
+    };
+    *count += 1;
+    if *count as usize <= KEEP {
+        let saved = findings_dir.map(|d| {
+            let p = d.join(format!("{reader}-{kind:?}-{}.bin", *count).to_lowercase());
+            let _ = std::fs::write(&p, input);
+            p
+        });
+        report.findings.push(Finding {
+            kind,
+            detail,
+            input: input.to_vec(),
+            saved,
+        });
+    }
 }
 
 /// CPU time of the calling thread (s), from `/proc/thread-self/schedstat` (its first field

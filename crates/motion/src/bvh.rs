@@ -213,6 +213,182 @@ fn parse_channels(lines: &mut Lines<'_>, joint: &str) -> Result<Vec<Channel>> {
     Ok(channels)
 }
 
+/// The HIERARCHY block: the joints in file order and the number of channels per frame.
+fn parse_hierarchy(lines: &mut Lines<'_>) -> Result<(Vec<BvhJoint>, usize)> {
+    let (n, t) = lines.next("HIERARCHY")?;
+    if !t[0].eq_ignore_ascii_case("HIERARCHY") {
+        return Err(lines.err(n, format!("expected HIERARCHY, found '{}'", t.join(" "))));
+    }
+    let (n, t) = lines.next("ROOT <name>")?;
+    if !t[0].eq_ignore_ascii_case("ROOT") || t.len() < 2 {
+        return Err(lines.err(n, format!("expected ROOT <name>, found '{}'", t.join(" "))));
+    }
+    let mut joints: Vec<BvhJoint> = Vec::new();
+    let mut num_channels = 0;
+    // Stack of open joints (index) whose '}' is still to come.
+    let mut pending = vec![(t[1..].join(" "), None::<usize>, n)];
+    let mut stack: Vec<usize> = Vec::new();
+    loop {
+        if let Some((name, parent, line)) = pending.pop() {
+            if joints.iter().any(|j| j.name == name) {
+                return Err(lines.err(line, format!("duplicate joint name '{name}'")));
+            }
+            expect_open(lines, &format!("joint '{name}'"))?;
+            let offset = parse_offset(lines)?;
+            let channels = parse_channels(lines, &name)?;
+            let first_channel = num_channels;
+            num_channels += channels.len();
+            joints.push(BvhJoint {
+                name,
+                parent,
+                offset,
+                channels,
+                first_channel,
+                end_site: None,
+            });
+            stack.push(joints.len() - 1);
+        }
+        let Some(&current) = stack.last() else { break };
+        let (n, t) = lines.next("JOINT, End Site or '}'")?;
+        match t[0] {
+            "}" if t.len() == 1 => {
+                stack.pop();
+                if stack.is_empty() {
+                    break;
+                }
+            }
+            kw if kw.eq_ignore_ascii_case("JOINT") && t.len() >= 2 => {
+                pending.push((t[1..].join(" "), Some(current), n));
+            }
+            kw if kw.eq_ignore_ascii_case("End")
+                && t.get(1).is_some_and(|s| s.eq_ignore_ascii_case("Site")) =>
+            {
+                parse_end_site(lines, &mut joints[current], n)?;
+            }
+            _ => {
+                return Err(lines.err(
+                    n,
+                    format!(
+                        "expected JOINT, End Site or '}}' inside joint '{}', found '{}'",
+                        joints[current].name,
+                        t.join(" ")
+                    ),
+                ));
+            }
+        }
+    }
+    Ok((joints, num_channels))
+}
+
+/// An End Site's block (after its `End Site` line, `n`) for `joint`.
+fn parse_end_site(lines: &mut Lines<'_>, joint: &mut BvhJoint, n: usize) -> Result<()> {
+    expect_open(lines, "End Site")?;
+    let offset = parse_offset(lines)?;
+    let (n2, t2) = lines.next("'}' closing End Site")?;
+    if t2 != ["}"] {
+        return Err(lines.err(
+            n2,
+            format!("expected '}}' closing End Site, found '{}'", t2.join(" ")),
+        ));
+    }
+    if joint.end_site.is_some() {
+        return Err(lines.err(n, format!("joint '{}' has two End Sites", joint.name)));
+    }
+    joint.end_site = Some(offset);
+    Ok(())
+}
+
+/// `MOTION`, `Frames: <count>` and `Frame Time: <seconds>`.
+fn parse_motion_header(lines: &mut Lines<'_>) -> Result<(usize, f64)> {
+    let (n, t) = lines.next("MOTION")?;
+    if !t[0].eq_ignore_ascii_case("MOTION") {
+        return Err(lines.err(
+            n,
+            format!(
+                "expected MOTION after the hierarchy, found '{}'",
+                t.join(" ")
+            ),
+        ));
+    }
+    let (n, t) = lines.next("Frames: <count>")?;
+    let num_frames: usize = match t.as_slice() {
+        [kw, v] if kw.eq_ignore_ascii_case("Frames:") => v
+            .parse()
+            .map_err(|_| lines.err(n, format!("expected a frame count, found '{v}'")))?,
+        _ => {
+            return Err(lines.err(
+                n,
+                format!("expected 'Frames: <count>', found '{}'", t.join(" ")),
+            ));
+        }
+    };
+    let (n, t) = lines.next("Frame Time: <seconds>")?;
+    let frame_time_secs: f64 = match t.as_slice() {
+        [a, b, v] if a.eq_ignore_ascii_case("Frame") && b.eq_ignore_ascii_case("Time:") => v
+            .parse()
+            .ok()
+            .filter(|x: &f64| x.is_finite() && *x > 0.0)
+            .ok_or_else(|| {
+                lines.err(
+                    n,
+                    format!("expected a positive frame time (s), found '{v}'"),
+                )
+            })?,
+        _ => {
+            return Err(lines.err(
+                n,
+                format!("expected 'Frame Time: <seconds>', found '{}'", t.join(" ")),
+            ));
+        }
+    };
+    if num_frames == 0 {
+        return Err(lines.err(n, "the file has no frames (Frames: 0)"));
+    }
+    Ok((num_frames, frame_time_secs))
+}
+
+/// The frame lines: exactly `num_frames` of `num_channels` numbers each.
+fn parse_frames(
+    lines: &mut Lines<'_>,
+    num_frames: usize,
+    num_channels: usize,
+) -> Result<Vec<Vec<f32>>> {
+    // Room for the frame lines the file has, not for what its header claims: a header of
+    // 'Frames: 1000000000' asked for 24 GB here before a line was read (found by the
+    // fuzzer, tests/corpus/bvh/frames_claim_a_billion.bvh).
+    let mut frames = Vec::with_capacity(num_frames.min(lines.lines.len() - lines.pos));
+    while let Some((n, t)) = lines.peek().cloned() {
+        lines.pos += 1;
+        if frames.len() == num_frames {
+            return Err(lines.err(n, format!("more frame lines than 'Frames: {num_frames}'")));
+        }
+        if t.len() != num_channels {
+            return Err(lines.err(
+                n,
+                format!(
+                    "expected {num_channels} numbers in a frame (one per channel), found {}",
+                    t.len()
+                ),
+            ));
+        }
+        let mut values = Vec::with_capacity(num_channels);
+        for tok in &t {
+            values.push(parse_f32(lines, n, tok, "a channel value")?);
+        }
+        frames.push(values);
+    }
+    if frames.len() != num_frames {
+        return Err(lines.err(
+            lines.last_line(),
+            format!(
+                "'Frames: {num_frames}' but the file has {} frame lines",
+                frames.len()
+            ),
+        ));
+    }
+    Ok(frames)
+}
+
 impl Bvh {
     /// Reads a BVH file.
     pub fn load(path: &Path) -> Result<Self> {
@@ -223,162 +399,9 @@ impl Bvh {
     /// Parses BVH text. `source` names the input in errors.
     pub fn parse(text: &str, source: &str) -> Result<Self> {
         let mut lines = Lines::new(text, source);
-        let (n, t) = lines.next("HIERARCHY")?;
-        if !t[0].eq_ignore_ascii_case("HIERARCHY") {
-            return Err(lines.err(n, format!("expected HIERARCHY, found '{}'", t.join(" "))));
-        }
-        let (n, t) = lines.next("ROOT <name>")?;
-        if !t[0].eq_ignore_ascii_case("ROOT") || t.len() < 2 {
-            return Err(lines.err(n, format!("expected ROOT <name>, found '{}'", t.join(" "))));
-        }
-        let mut joints: Vec<BvhJoint> = Vec::new();
-        let mut num_channels = 0;
-        // Stack of open joints (index) whose '}' is still to come.
-        let mut pending = vec![(t[1..].join(" "), None::<usize>, n)];
-        let mut stack: Vec<usize> = Vec::new();
-        loop {
-            if let Some((name, parent, line)) = pending.pop() {
-                if joints.iter().any(|j| j.name == name) {
-                    return Err(lines.err(line, format!("duplicate joint name '{name}'")));
-                }
-                expect_open(&mut lines, &format!("joint '{name}'"))?;
-                let offset = parse_offset(&mut lines)?;
-                let channels = parse_channels(&mut lines, &name)?;
-                let first_channel = num_channels;
-                num_channels += channels.len();
-                joints.push(BvhJoint {
-                    name,
-                    parent,
-                    offset,
-                    channels,
-                    first_channel,
-                    end_site: None,
-                });
-                stack.push(joints.len() - 1);
-            }
-            let Some(&current) = stack.last() else { break };
-            let (n, t) = lines.next("JOINT, End Site or '}'")?;
-            match t[0] {
-                "}" if t.len() == 1 => {
-                    stack.pop();
-                    if stack.is_empty() {
-                        break;
-                    }
-                }
-                kw if kw.eq_ignore_ascii_case("JOINT") && t.len() >= 2 => {
-                    pending.push((t[1..].join(" "), Some(current), n));
-                }
-                kw if kw.eq_ignore_ascii_case("End")
-                    && t.get(1).is_some_and(|s| s.eq_ignore_ascii_case("Site")) =>
-                {
-                    expect_open(&mut lines, "End Site")?;
-                    let offset = parse_offset(&mut lines)?;
-                    let (n2, t2) = lines.next("'}' closing End Site")?;
-                    if t2 != ["}"] {
-                        return Err(lines.err(
-                            n2,
-                            format!("expected '}}' closing End Site, found '{}'", t2.join(" ")),
-                        ));
-                    }
-                    if joints[current].end_site.is_some() {
-                        return Err(lines.err(
-                            n,
-                            format!("joint '{}' has two End Sites", joints[current].name),
-                        ));
-                    }
-                    joints[current].end_site = Some(offset);
-                }
-                _ => {
-                    return Err(lines.err(
-                        n,
-                        format!(
-                            "expected JOINT, End Site or '}}' inside joint '{}', found '{}'",
-                            joints[current].name,
-                            t.join(" ")
-                        ),
-                    ));
-                }
-            }
-        }
-
-        // MOTION block.
-        let (n, t) = lines.next("MOTION")?;
-        if !t[0].eq_ignore_ascii_case("MOTION") {
-            return Err(lines.err(
-                n,
-                format!(
-                    "expected MOTION after the hierarchy, found '{}'",
-                    t.join(" ")
-                ),
-            ));
-        }
-        let (n, t) = lines.next("Frames: <count>")?;
-        let num_frames: usize = match t.as_slice() {
-            [kw, v] if kw.eq_ignore_ascii_case("Frames:") => v
-                .parse()
-                .map_err(|_| lines.err(n, format!("expected a frame count, found '{v}'")))?,
-            _ => {
-                return Err(lines.err(
-                    n,
-                    format!("expected 'Frames: <count>', found '{}'", t.join(" ")),
-                ));
-            }
-        };
-        let (n, t) = lines.next("Frame Time: <seconds>")?;
-        let frame_time_secs: f64 = match t.as_slice() {
-            [a, b, v] if a.eq_ignore_ascii_case("Frame") && b.eq_ignore_ascii_case("Time:") => v
-                .parse()
-                .ok()
-                .filter(|x: &f64| x.is_finite() && *x > 0.0)
-                .ok_or_else(|| {
-                    lines.err(
-                        n,
-                        format!("expected a positive frame time (s), found '{v}'"),
-                    )
-                })?,
-            _ => {
-                return Err(lines.err(
-                    n,
-                    format!("expected 'Frame Time: <seconds>', found '{}'", t.join(" ")),
-                ));
-            }
-        };
-        if num_frames == 0 {
-            return Err(lines.err(n, "the file has no frames (Frames: 0)"));
-        }
-        // Room for the frame lines the file has, not for what its header claims: a header of
-        // 'Frames: 1000000000' asked for 24 GB here before a line was read (found by the
-        // fuzzer, tests/corpus/bvh/frames_claim_a_billion.bvh).
-        let mut frames = Vec::with_capacity(num_frames.min(lines.lines.len() - lines.pos));
-        while let Some((n, t)) = lines.peek().cloned() {
-            lines.pos += 1;
-            if frames.len() == num_frames {
-                return Err(lines.err(n, format!("more frame lines than 'Frames: {num_frames}'")));
-            }
-            if t.len() != num_channels {
-                return Err(lines.err(
-                    n,
-                    format!(
-                        "expected {num_channels} numbers in a frame (one per channel), found {}",
-                        t.len()
-                    ),
-                ));
-            }
-            let mut values = Vec::with_capacity(num_channels);
-            for tok in &t {
-                values.push(parse_f32(&lines, n, tok, "a channel value")?);
-            }
-            frames.push(values);
-        }
-        if frames.len() != num_frames {
-            return Err(lines.err(
-                lines.last_line(),
-                format!(
-                    "'Frames: {num_frames}' but the file has {} frame lines",
-                    frames.len()
-                ),
-            ));
-        }
+        let (joints, num_channels) = parse_hierarchy(&mut lines)?;
+        let (num_frames, frame_time_secs) = parse_motion_header(&mut lines)?;
+        let frames = parse_frames(&mut lines, num_frames, num_channels)?;
         Ok(Self {
             joints,
             frame_time_secs,

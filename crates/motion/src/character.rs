@@ -287,110 +287,98 @@ impl Character {
         }
         for (i, j) in self.joints.iter().enumerate() {
             let at = format!("joints[{i}] ({})", j.name);
-            if j.name.is_empty() {
-                return bad(at, "empty joint name".into());
+            self.validate_joint(source, i, &at)?;
+            validate_body(source, &self.bodies[i], &format!("{at}.body"))?;
+        }
+        self.validate_mirror_pairs(source)?;
+        Ok(())
+    }
+
+    /// Joint `i`'s own invariants: its name, its place in the tree, offset, limits, torque
+    /// limit and gains (`at` names it in errors).
+    fn validate_joint(&self, source: &str, i: usize, at: &str) -> Result<()> {
+        let bad = |field: String, msg: String| Err(Error::invalid(source, field, msg));
+        let at = at.to_owned();
+        let j = &self.joints[i];
+        if j.name.is_empty() {
+            return bad(at, "empty joint name".into());
+        }
+        if self.joints[..i].iter().any(|o| o.name == j.name) {
+            return bad(at, format!("duplicate joint name '{}'", j.name));
+        }
+        match (i, j.kind, j.parent) {
+            (0, JointKind::Free, None) => {}
+            (0, _, _) => {
+                return bad(at, "joint 0 must be the free root with no parent".into());
             }
-            if self.joints[..i].iter().any(|o| o.name == j.name) {
-                return bad(at, format!("duplicate joint name '{}'", j.name));
+            (_, JointKind::Free, _) => {
+                return bad(at, "only joint 0 may be a free joint".into());
             }
-            match (i, j.kind, j.parent) {
-                (0, JointKind::Free, None) => {}
-                (0, _, _) => {
-                    return bad(at, "joint 0 must be the free root with no parent".into());
-                }
-                (_, JointKind::Free, _) => {
-                    return bad(at, "only joint 0 may be a free joint".into());
-                }
-                (_, _, None) => return bad(at, "every joint but the root needs a parent".into()),
-                (_, _, Some(p)) if p >= i => {
-                    return bad(
-                        at,
-                        format!(
-                            "parent index {p} must be smaller than the joint's index {i} (list parents first)"
-                        ),
-                    );
-                }
-                _ => {}
-            }
-            if !j.offset_m.is_finite() {
-                return bad(format!("{at}.offset_m"), "not finite".into());
-            }
-            if !j.limits_rad.is_empty() && j.limits_rad.len() != j.kind.limit_count() {
+            (_, _, None) => return bad(at, "every joint but the root needs a parent".into()),
+            (_, _, Some(p)) if p >= i => {
                 return bad(
-                    format!("{at}.limits_rad"),
+                    at,
                     format!(
-                        "a {} joint takes {} [low, high] pairs, found {}",
-                        j.kind.as_str(),
-                        j.kind.limit_count(),
-                        j.limits_rad.len()
+                        "parent index {p} must be smaller than the joint's index {i} (list parents first)"
                     ),
                 );
             }
-            for (k, [lo, hi]) in j.limits_rad.iter().enumerate() {
-                if !lo.is_finite() || !hi.is_finite() || lo > hi {
-                    return bad(
-                        format!("{at}.limits_rad[{k}]"),
-                        format!("expected finite low <= high, found [{lo}, {hi}]"),
-                    );
-                }
-            }
-            if let Some(t) = j.torque_limit_nm {
-                if t.is_nan() || t <= 0.0 {
-                    return bad(
-                        format!("{at}.torque_limit_nm"),
-                        format!("expected a positive torque limit, found {t}"),
-                    );
-                }
-                if matches!(j.kind, JointKind::Free | JointKind::Fixed) {
-                    return bad(
-                        format!("{at}.torque_limit_nm"),
-                        "free and fixed joints are not actuated and take no torque limit".into(),
-                    );
-                }
-            }
-            for (name, v) in [
-                ("pose_weight", j.pose_weight),
-                ("kp_nm_per_rad", j.kp_nm_per_rad),
-                ("kd_nm_s_per_rad", j.kd_nm_s_per_rad),
-            ] {
-                if !v.is_finite() || v < 0.0 {
-                    return bad(
-                        format!("{at}.{name}"),
-                        format!("expected a finite value >= 0, found {v}"),
-                    );
-                }
-            }
-            let b = &self.bodies[i];
-            let at = format!("{at}.body");
-            if b.mass_kg.is_nan() || b.mass_kg <= 0.0 || !b.mass_kg.is_finite() {
+            _ => {}
+        }
+        if !j.offset_m.is_finite() {
+            return bad(format!("{at}.offset_m"), "not finite".into());
+        }
+        if !j.limits_rad.is_empty() && j.limits_rad.len() != j.kind.limit_count() {
+            return bad(
+                format!("{at}.limits_rad"),
+                format!(
+                    "a {} joint takes {} [low, high] pairs, found {}",
+                    j.kind.as_str(),
+                    j.kind.limit_count(),
+                    j.limits_rad.len()
+                ),
+            );
+        }
+        for (k, [lo, hi]) in j.limits_rad.iter().enumerate() {
+            if !lo.is_finite() || !hi.is_finite() || lo > hi {
                 return bad(
-                    format!("{at}.mass_kg"),
-                    format!("expected a positive mass, found {}", b.mass_kg),
-                );
-            }
-            if !b.offset_m.is_finite() {
-                return bad(format!("{at}.offset_m"), "not finite".into());
-            }
-            let sizes_ok = match b.shape {
-                Shape::Sphere { radius_m } => radius_m > 0.0 && radius_m.is_finite(),
-                Shape::Capsule { radius_m, length_m } | Shape::Cylinder { radius_m, length_m } => {
-                    radius_m > 0.0
-                        && length_m >= 0.0
-                        && radius_m.is_finite()
-                        && length_m.is_finite()
-                }
-                Shape::Box { size_m } => size_m.min_element() > 0.0 && size_m.is_finite(),
-            };
-            if !sizes_ok {
-                return bad(
-                    format!("{at}.shape"),
-                    format!(
-                        "shape sizes must be positive and finite, found {:?}",
-                        b.shape
-                    ),
+                    format!("{at}.limits_rad[{k}]"),
+                    format!("expected finite low <= high, found [{lo}, {hi}]"),
                 );
             }
         }
+        if let Some(t) = j.torque_limit_nm {
+            if t.is_nan() || t <= 0.0 {
+                return bad(
+                    format!("{at}.torque_limit_nm"),
+                    format!("expected a positive torque limit, found {t}"),
+                );
+            }
+            if matches!(j.kind, JointKind::Free | JointKind::Fixed) {
+                return bad(
+                    format!("{at}.torque_limit_nm"),
+                    "free and fixed joints are not actuated and take no torque limit".into(),
+                );
+            }
+        }
+        for (name, v) in [
+            ("pose_weight", j.pose_weight),
+            ("kp_nm_per_rad", j.kp_nm_per_rad),
+            ("kd_nm_s_per_rad", j.kd_nm_s_per_rad),
+        ] {
+            if !v.is_finite() || v < 0.0 {
+                return bad(
+                    format!("{at}.{name}"),
+                    format!("expected a finite value >= 0, found {v}"),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// Each mirror pair names two different joints of the same kind.
+    fn validate_mirror_pairs(&self, source: &str) -> Result<()> {
+        let bad = |field: String, msg: String| Err(Error::invalid(source, field, msg));
         for (k, &(r, l)) in self.mirror_pairs.iter().enumerate() {
             let (Some(jr), Some(jl)) = (self.joints.get(r), self.joints.get(l)) else {
                 return bad(
@@ -410,4 +398,35 @@ impl Character {
         }
         Ok(())
     }
+}
+
+/// A body's mass, offset and shape sizes (`at` names it in errors).
+fn validate_body(source: &str, b: &Body, at: &str) -> Result<()> {
+    let bad = |field: String, msg: String| Err(Error::invalid(source, field, msg));
+    if b.mass_kg.is_nan() || b.mass_kg <= 0.0 || !b.mass_kg.is_finite() {
+        return bad(
+            format!("{at}.mass_kg"),
+            format!("expected a positive mass, found {}", b.mass_kg),
+        );
+    }
+    if !b.offset_m.is_finite() {
+        return bad(format!("{at}.offset_m"), "not finite".into());
+    }
+    let sizes_ok = match b.shape {
+        Shape::Sphere { radius_m } => radius_m > 0.0 && radius_m.is_finite(),
+        Shape::Capsule { radius_m, length_m } | Shape::Cylinder { radius_m, length_m } => {
+            radius_m > 0.0 && length_m >= 0.0 && radius_m.is_finite() && length_m.is_finite()
+        }
+        Shape::Box { size_m } => size_m.min_element() > 0.0 && size_m.is_finite(),
+    };
+    if !sizes_ok {
+        return bad(
+            format!("{at}.shape"),
+            format!(
+                "shape sizes must be positive and finite, found {:?}",
+                b.shape
+            ),
+        );
+    }
+    Ok(())
 }

@@ -91,67 +91,19 @@ pub fn repair_hop(
     source: &str,
 ) -> Result<HopRepair> {
     clip.check_layout(character)?;
-    if !(opts.transition_secs.is_finite() && opts.transition_secs > 0.0) {
-        return Err(Error::invalid(
-            source,
-            "transition",
-            format!(
-                "expected a positive stance duration (s), found {}",
-                opts.transition_secs
-            ),
-        ));
-    }
-    if let Some(s) = opts.speed
-        && !(s.is_finite() && s > 0.0)
-    {
-        return Err(Error::invalid(
-            source,
-            "speed",
-            format!("expected a positive playback speed-up, found {s}"),
-        ));
-    }
+    opts.validate(source)?;
     let frames = clip.frames();
     let n = frames.len();
     let starts = clip.frame_start_secs();
-    let mut k = Kinematics::new(character);
-    let mut com = Vec::with_capacity(n);
-    let mut lowest = Vec::with_capacity(n);
-    for f in frames {
-        k.compute(character, f);
-        com.push(k.com_m(character));
-        lowest.push(k.lowest_y(character, 0..character.num_joints()));
-    }
+    let (com, lowest) = com_and_lowest(character, frames);
 
     // Step 1: the flight, its take-off and apex, and the speed gravity implies.
-    let (run_start, run_end) = longest_run(&lowest, |y| y > AIRBORNE_CLEARANCE_M).ok_or_else(|| {
-        Error::invalid(
-            source,
-            "Frames",
-            format!(
-                "no frame is airborne (every frame has a body within {AIRBORNE_CLEARANCE_M} m of the ground): there is no flight to repair"
-            ),
-        )
-    })?;
-    let take_off = run_start.checked_sub(1).ok_or_else(|| {
-        Error::invalid(
-            source,
-            "Frames",
-            "the clip starts in the air: the repair needs the take-off, a frame on the ground before the flight",
-        )
-    })?;
-    let apex = (run_start..=run_end)
-        .max_by(|&a, &b| com[a].y.total_cmp(&com[b].y))
-        .unwrap_or(run_start);
-    let rise_m = com[apex].y - com[take_off].y;
-    if rise_m < MIN_RISE_M {
-        return Err(Error::invalid(
-            source,
-            "Frames",
-            format!(
-                "the centre of mass rises {rise_m:.3} m in the flight (frames {run_start}-{run_end}), less than {MIN_RISE_M} m: not a hop"
-            ),
-        ));
-    }
+    let Flight {
+        take_off,
+        run_end,
+        apex,
+        rise_m,
+    } = find_flight(&com, &lowest, source)?;
     let g = f64::from(GRAVITY_M_PER_S2);
     let rise_clip_secs = starts[apex] - starts[take_off];
     let gravity_speed = rise_clip_secs / (2.0 * f64::from(rise_m) / g).sqrt();
@@ -232,28 +184,17 @@ pub fn repair_hop(
     landing_vel.root_lin_m_per_s = Vec3::new(horizontal_m_per_s.x, 0.0, horizontal_m_per_s.z);
     let mut first_vel = scaled_vel(&clip.frame_vels()[0], speed);
     first_vel.root_lin_m_per_s.y = 0.0;
-    let first = &frames[0];
-    let t_secs = opts.transition_secs as f32;
-    let mut end = first.clone();
-    let end_xz = landing.root_pos_m
-        + (landing_vel.root_lin_m_per_s + first_vel.root_lin_m_per_s) * (0.5 * t_secs);
-    end.root_pos_m = Vec3::new(end_xz.x, first.root_pos_m.y, end_xz.z);
-    let steps = (opts.transition_secs / step_secs).ceil().max(2.0) as usize;
-    for s in 1..=steps {
-        let u = s as f32 / steps as f32;
-        let pose = if s == steps {
-            end.clone()
-        } else {
-            let mut pose = hermite_pose(&landing, &landing_vel, &end, &first_vel, t_secs, u);
-            k.compute(character, &pose);
-            let low = k.lowest_y(character, 0..character.num_joints());
-            // On the ground, easing into the first frame's own clearance.
-            let w = u * u * (3.0 - 2.0 * u);
-            pose.root_pos_m.y += -low + w * lowest[0];
-            pose
-        };
+    let stance_poses = stance(
+        character,
+        (&landing, &landing_vel),
+        (&frames[0], &first_vel),
+        lowest[0],
+        opts.transition_secs,
+        step_secs,
+    );
+    for (pose, after_secs) in stance_poses {
         out.push(pose);
-        times.push(landing_secs + opts.transition_secs * f64::from(u));
+        times.push(landing_secs + after_secs);
     }
 
     let mut dts: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
@@ -279,6 +220,139 @@ pub fn repair_hop(
         fall_after_end_secs,
         dropped_frames,
     })
+}
+
+impl HopRepairOptions {
+    /// A positive stance duration and, when given, a positive speed-up.
+    fn validate(&self, source: &str) -> Result<()> {
+        let opts = self;
+        if !(opts.transition_secs.is_finite() && opts.transition_secs > 0.0) {
+            return Err(Error::invalid(
+                source,
+                "transition",
+                format!(
+                    "expected a positive stance duration (s), found {}",
+                    opts.transition_secs
+                ),
+            ));
+        }
+        if let Some(s) = opts.speed
+            && !(s.is_finite() && s > 0.0)
+        {
+            return Err(Error::invalid(
+                source,
+                "speed",
+                format!("expected a positive playback speed-up, found {s}"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The clip's flight: its frames (take-off: the last on the ground before it), its apex and
+/// the centre of mass's rise.
+struct Flight {
+    take_off: usize,
+    /// The flight's last airborne frame.
+    run_end: usize,
+    apex: usize,
+    rise_m: f32,
+}
+
+/// The longest airborne run of frames (`lowest`: each frame's lowest point, `com`: its
+/// centre of mass), refused when there is none, when it starts the clip, or when the centre
+/// of mass rises less than [`MIN_RISE_M`].
+fn find_flight(com: &[Vec3], lowest: &[f32], source: &str) -> Result<Flight> {
+    let (run_start, run_end) = longest_run(lowest, |y| y > AIRBORNE_CLEARANCE_M).ok_or_else(|| {
+        Error::invalid(
+            source,
+            "Frames",
+            format!(
+                "no frame is airborne (every frame has a body within {AIRBORNE_CLEARANCE_M} m of the ground): there is no flight to repair"
+            ),
+        )
+    })?;
+    let take_off = run_start.checked_sub(1).ok_or_else(|| {
+        Error::invalid(
+            source,
+            "Frames",
+            "the clip starts in the air: the repair needs the take-off, a frame on the ground before the flight",
+        )
+    })?;
+    let apex = (run_start..=run_end)
+        .max_by(|&a, &b| com[a].y.total_cmp(&com[b].y))
+        .unwrap_or(run_start);
+    let rise_m = com[apex].y - com[take_off].y;
+    if rise_m < MIN_RISE_M {
+        return Err(Error::invalid(
+            source,
+            "Frames",
+            format!(
+                "the centre of mass rises {rise_m:.3} m in the flight (frames {run_start}-{run_end}), less than {MIN_RISE_M} m: not a hop"
+            ),
+        ));
+    }
+    Ok(Flight {
+        take_off,
+        run_end,
+        apex,
+        rise_m,
+    })
+}
+
+/// A pose and its velocity at one end of the stance.
+type Seam<'a> = (&'a Pose, &'a PoseVel);
+
+/// Per frame: the centre of mass (m) and the lowest point of any body (m).
+fn com_and_lowest(character: &Character, frames: &[Pose]) -> (Vec<Vec3>, Vec<f32>) {
+    let mut k = Kinematics::new(character);
+    frames
+        .iter()
+        .map(|f| {
+            k.compute(character, f);
+            (
+                k.com_m(character),
+                k.lowest_y(character, 0..character.num_joints()),
+            )
+        })
+        .unzip()
+}
+
+/// The stance's poses from the landing into the first frame (moved forward by the stance's
+/// travel), over `transition_secs` in steps of at most `step_secs`, each with its time after
+/// the landing (s): every coordinate on a cubic Hermite curve, the lowest point on the
+/// ground and easing into the first frame's own clearance `first_clearance_m`.
+fn stance(
+    character: &Character,
+    (landing, landing_vel): Seam<'_>,
+    (first, first_vel): Seam<'_>,
+    first_clearance_m: f32,
+    transition_secs: f64,
+    step_secs: f64,
+) -> Vec<(Pose, f64)> {
+    let mut k = Kinematics::new(character);
+    let t_secs = transition_secs as f32;
+    let mut end = first.clone();
+    let end_xz = landing.root_pos_m
+        + (landing_vel.root_lin_m_per_s + first_vel.root_lin_m_per_s) * (0.5 * t_secs);
+    end.root_pos_m = Vec3::new(end_xz.x, first.root_pos_m.y, end_xz.z);
+    let steps = (transition_secs / step_secs).ceil().max(2.0) as usize;
+    (1..=steps)
+        .map(|s| {
+            let u = s as f32 / steps as f32;
+            let pose = if s == steps {
+                end.clone()
+            } else {
+                let mut pose = hermite_pose(landing, landing_vel, &end, first_vel, t_secs, u);
+                k.compute(character, &pose);
+                let low = k.lowest_y(character, 0..character.num_joints());
+                let w = u * u * (3.0 - 2.0 * u);
+                pose.root_pos_m.y += -low + w * first_clearance_m;
+                pose
+            };
+            (pose, transition_secs * f64::from(u))
+        })
+        .collect()
 }
 
 /// The longest run of consecutive indices whose value satisfies `pred` (first and last

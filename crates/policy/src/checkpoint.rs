@@ -136,11 +136,7 @@ impl Checkpoint {
             path: path.to_path_buf(),
             message: e.to_string(),
         };
-        let invalid = |field: &str, message: String| Error::Invalid {
-            path: path.to_path_buf(),
-            field: field.to_string(),
-            message,
-        };
+        let invalid = |field: &str, message: String| invalid(path, field, message);
         let (_, header) = SafeTensors::read_metadata(bytes).map_err(fmt)?;
         let meta: BTreeMap<String, String> = header
             .metadata()
@@ -157,69 +153,12 @@ impl Checkpoint {
                 ));
             }
         }
-        let st = SafeTensors::deserialize(bytes).map_err(fmt)?;
-        let tensor = |name: &str| -> Result<(Vec<usize>, Vec<f32>)> {
-            let t = st
-                .tensor(name)
-                .map_err(|_| invalid(name, "missing".into()))?;
-            if t.dtype() != Dtype::F32 {
-                return Err(invalid(
-                    name,
-                    format!("expected F32, found {:?}", t.dtype()),
-                ));
-            }
-            let v = t
-                .data()
-                .chunks_exact(4)
-                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-                .collect();
-            Ok((t.shape().to_vec(), v))
+        let r = Reader {
+            st: SafeTensors::deserialize(bytes).map_err(fmt)?,
+            path,
         };
-        let vector = |name: &str, len: Option<usize>| -> Result<Vec<f32>> {
-            let (shape, v) = tensor(name)?;
-            if shape.len() != 1 || len.is_some_and(|n| n != shape[0]) {
-                return Err(invalid(
-                    name,
-                    format!("expected shape [{len:?}], found {shape:?}"),
-                ));
-            }
-            Ok(v)
-        };
-        let net = |prefix: &str| -> Result<Mlp> {
-            let mut layers = Vec::new();
-            while st
-                .tensor(&format!("{prefix}.l{}.weight", layers.len()))
-                .is_ok()
-            {
-                let i = layers.len();
-                let wname = format!("{prefix}.l{i}.weight");
-                let (shape, weight) = tensor(&wname)?;
-                if shape.len() != 2 {
-                    return Err(invalid(
-                        &wname,
-                        format!("expected [out, in], found {shape:?}"),
-                    ));
-                }
-                let bias = vector(&format!("{prefix}.l{i}.bias"), Some(shape[0]))?;
-                layers.push(Linear {
-                    inputs: shape[1],
-                    outputs: shape[0],
-                    weight,
-                    bias,
-                });
-            }
-            if layers.is_empty() {
-                return Err(invalid(&format!("{prefix}.l0.weight"), "missing".into()));
-            }
-            for w in layers.windows(2) {
-                if w[0].outputs != w[1].inputs {
-                    return Err(invalid(prefix, "layer sizes do not chain".into()));
-                }
-            }
-            Ok(Mlp { layers })
-        };
-        let actor = net("actor")?;
-        let critic = net("critic")?;
+        let actor = r.net("actor")?;
+        let critic = r.net("critic")?;
         let obs_dim = actor.layers[0].inputs;
         let act_dim = actor.layers.last().map_or(0, |l| l.outputs);
         if critic.layers[0].inputs != obs_dim || critic.layers.last().map(|l| l.outputs) != Some(1)
@@ -242,7 +181,7 @@ impl Checkpoint {
                 ));
             }
         }
-        let vs = vector("value.offset_scale", Some(2))?;
+        let vs = r.vector("value.offset_scale", Some(2))?;
         let mut rest = meta.clone();
         for k in [
             "format",
@@ -255,11 +194,11 @@ impl Checkpoint {
             rest.remove(k);
         }
         Ok(Self {
-            obs_mean: vector("obs_norm.mean", Some(obs_dim))?,
-            obs_std: vector("obs_norm.std", Some(obs_dim))?,
-            action_offset: vector("action.offset", Some(act_dim))?,
-            action_scale: vector("action.scale", Some(act_dim))?,
-            log_std: vector("action.log_std", Some(act_dim))?,
+            obs_mean: r.vector("obs_norm.mean", Some(obs_dim))?,
+            obs_std: r.vector("obs_norm.std", Some(obs_dim))?,
+            action_offset: r.vector("action.offset", Some(act_dim))?,
+            action_scale: r.vector("action.scale", Some(act_dim))?,
+            log_std: r.vector("action.log_std", Some(act_dim))?,
             value_offset: vs[0],
             value_scale: vs[1],
             iteration: num("iteration")?,
@@ -269,6 +208,104 @@ impl Checkpoint {
             actor,
             critic,
         })
+    }
+}
+
+/// A checkpoint field that is there but wrong.
+fn invalid(path: &Path, field: &str, message: String) -> Error {
+    Error::Invalid {
+        path: path.to_path_buf(),
+        field: field.to_string(),
+        message,
+    }
+}
+
+/// The tensors of a checkpoint file being read, checked as they are taken.
+struct Reader<'a> {
+    st: SafeTensors<'a>,
+    /// The file, for errors.
+    path: &'a Path,
+}
+
+impl Reader<'_> {
+    /// Tensor `name`'s shape and values; it must be F32.
+    fn tensor(&self, name: &str) -> Result<(Vec<usize>, Vec<f32>)> {
+        let t = self
+            .st
+            .tensor(name)
+            .map_err(|_| invalid(self.path, name, "missing".into()))?;
+        if t.dtype() != Dtype::F32 {
+            return Err(invalid(
+                self.path,
+                name,
+                format!("expected F32, found {:?}", t.dtype()),
+            ));
+        }
+        let v = t
+            .data()
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        Ok((t.shape().to_vec(), v))
+    }
+
+    /// Tensor `name` as a vector, of length `len` when given.
+    fn vector(&self, name: &str, len: Option<usize>) -> Result<Vec<f32>> {
+        let (shape, v) = self.tensor(name)?;
+        if shape.len() != 1 || len.is_some_and(|n| n != shape[0]) {
+            return Err(invalid(
+                self.path,
+                name,
+                format!("expected shape [{len:?}], found {shape:?}"),
+            ));
+        }
+        Ok(v)
+    }
+
+    /// The MLP stored as `{prefix}.l{i}.weight` / `.bias`, i = 0, 1, ...; at least one layer,
+    /// sizes chaining.
+    fn net(&self, prefix: &str) -> Result<Mlp> {
+        let mut layers = Vec::new();
+        while self
+            .st
+            .tensor(&format!("{prefix}.l{}.weight", layers.len()))
+            .is_ok()
+        {
+            let i = layers.len();
+            let wname = format!("{prefix}.l{i}.weight");
+            let (shape, weight) = self.tensor(&wname)?;
+            if shape.len() != 2 {
+                return Err(invalid(
+                    self.path,
+                    &wname,
+                    format!("expected [out, in], found {shape:?}"),
+                ));
+            }
+            let bias = self.vector(&format!("{prefix}.l{i}.bias"), Some(shape[0]))?;
+            layers.push(Linear {
+                inputs: shape[1],
+                outputs: shape[0],
+                weight,
+                bias,
+            });
+        }
+        if layers.is_empty() {
+            return Err(invalid(
+                self.path,
+                &format!("{prefix}.l0.weight"),
+                "missing".into(),
+            ));
+        }
+        for w in layers.windows(2) {
+            if w[0].outputs != w[1].inputs {
+                return Err(invalid(
+                    self.path,
+                    prefix,
+                    "layer sizes do not chain".into(),
+                ));
+            }
+        }
+        Ok(Mlp { layers })
     }
 }
 

@@ -7,7 +7,6 @@
 //! (rewards in [0, 1]: V in [0, 1/(1 − γ)], i.e. (V − 10)/10 for γ = 0.95).
 
 use std::collections::BTreeMap;
-use std::path::Path;
 
 use tch::nn::{self, Module};
 use tch::{Device, Kind, Tensor};
@@ -16,6 +15,9 @@ use crate::config::{DeviceKind, Resolved};
 use crate::error::{Error, Result};
 use crate::normalizer::RunningNorm;
 use crate::optim::Optim;
+
+mod state;
+mod update;
 
 /// Sizes and fixed normalisation of the environment the agent is built for.
 #[derive(Clone, Debug, PartialEq)]
@@ -369,140 +371,6 @@ impl Agent {
             - 0.5 * k * (2.0 * std::f64::consts::PI).ln()
     }
 
-    /// One PPO update over `batch`; `shuffle(n)` returns a permutation of 0..n (the caller's
-    /// seeded generator, so the update is reproducible).
-    pub fn update(
-        &mut self,
-        batch: &Batch,
-        mut shuffle: impl FnMut(usize) -> Vec<usize>,
-    ) -> UpdateStats {
-        let n = batch.len();
-        let mut stats = UpdateStats {
-            actor_lr: self.actor_lr,
-            ..UpdateStats::default()
-        };
-        if n == 0 {
-            return stats;
-        }
-        let d = self.spaces.obs_dim as i64;
-        let a = self.spaces.act_dim as i64;
-        let obs_all = Tensor::from_slice(&batch.obs).view([n as i64, d]);
-        let act_all = Tensor::from_slice(&batch.actions).view([n as i64, a]);
-        let logp_all = Tensor::from_slice(&batch.logp);
-        // Advantages standardised over the policy samples, then clipped.
-        let explored: Vec<f32> = batch
-            .explored
-            .iter()
-            .map(|e| f32::from(u8::from(*e)))
-            .collect();
-        let m = explored.iter().sum::<f32>().max(1.0);
-        let mean_adv = batch
-            .adv
-            .iter()
-            .zip(&explored)
-            .map(|(x, e)| x * e)
-            .sum::<f32>()
-            / m;
-        let var = batch
-            .adv
-            .iter()
-            .zip(&explored)
-            .map(|(x, e)| e * (x - mean_adv).powi(2))
-            .sum::<f32>()
-            / m;
-        let clip = self.cfg.adv_clip as f32;
-        let adv: Vec<f32> = batch
-            .adv
-            .iter()
-            .map(|x| ((x - mean_adv) / (var.sqrt() + 1e-5)).clamp(-clip, clip))
-            .collect();
-        let adv_all = Tensor::from_slice(&adv);
-        let vmax = (1.0 / (1.0 - self.cfg.gamma)) as f32;
-        let targets: Vec<f32> = batch
-            .returns
-            .iter()
-            .map(|r| (r.clamp(0.0, vmax) - self.value_offset as f32) / self.value_scale as f32)
-            .collect();
-        let tgt_all = Tensor::from_slice(&targets);
-        let exp_all = Tensor::from_slice(&explored);
-        let lo = Tensor::from_slice(&self.spaces.bound_low).to_device(self.device);
-        let hi = Tensor::from_slice(&self.spaces.bound_high).to_device(self.device);
-        let mb = self.cfg.minibatch.min(n);
-        let (mut sum_actor, mut sum_critic, mut sum_bound, mut count) = (0.0, 0.0, 0.0, 0usize);
-        let mut dropped = 0usize;
-        for _ in 0..self.cfg.passes {
-            let perm = shuffle(n);
-            for chunk in perm.chunks(mb) {
-                if (chunk.len() as f64) < self.cfg.min_minibatch_fraction * mb as f64 && count > 0 {
-                    dropped += chunk.len();
-                    continue;
-                }
-                let idx = Tensor::from_slice(&chunk.iter().map(|&i| i as i64).collect::<Vec<_>>());
-                let dev = |t: &Tensor| t.index_select(0, &idx).to_device(self.device);
-                let x = (dev(&obs_all) - &self.obs_mean) / &self.obs_std;
-                // Critic.
-                let v = self.critic.forward(&x).flatten(0, -1);
-                let critic_loss = (v - dev(&tgt_all)).square().mean(Kind::Float) * 0.5;
-                self.critic_opt.zero_grad();
-                critic_loss.backward();
-                self.critic_opt.clip_grad_norm(self.cfg.grad_clip_norm);
-                self.critic_opt.step(self.cfg.critic_lr);
-                // Actor.
-                let mean = self.actor.forward(&x);
-                let logp = self.log_prob(&mean, &dev(&act_all));
-                let ratio = (logp - dev(&logp_all)).exp();
-                let adv_mb = dev(&adv_all);
-                let w = dev(&exp_all);
-                let surr = clipped_surrogate(&ratio, &adv_mb, self.cfg.clip);
-                let wsum = w.sum(Kind::Float).clamp_min(1.0);
-                let actor_loss = -(surr * &w).sum(Kind::Float) / &wsum;
-                let bound = bound_penalty(&mean, &lo, &hi).mean(Kind::Float);
-                let loss = &actor_loss + &bound * self.cfg.action_bound_weight;
-                self.actor_opt.zero_grad();
-                loss.backward();
-                self.actor_opt.clip_grad_norm(self.cfg.grad_clip_norm);
-                self.actor_opt.step(self.actor_lr);
-                sum_actor += f64::try_from(&actor_loss).unwrap_or(0.0);
-                sum_critic += f64::try_from(&critic_loss).unwrap_or(0.0);
-                sum_bound += f64::try_from(&bound).unwrap_or(0.0);
-                count += 1;
-            }
-        }
-        // KL and clip fraction of the whole batch under the new policy.
-        let (kl, clipfrac) = tch::no_grad(|| {
-            let x = (obs_all.to_device(self.device) - &self.obs_mean) / &self.obs_std;
-            let mean = self.actor.forward(&x);
-            let logp = self
-                .log_prob(&mean, &act_all.to_device(self.device))
-                .to_device(Device::Cpu);
-            let diff = &logp_all - &logp;
-            let w = &exp_all;
-            let wsum = w.sum(Kind::Float).clamp_min(1.0);
-            let kl = f64::try_from((&diff * w).sum(Kind::Float) / &wsum).unwrap_or(0.0);
-            let ratio = (-diff).exp();
-            let clipped = (ratio - 1.0).abs().gt(self.cfg.clip).to_kind(Kind::Float);
-            let cf = f64::try_from((clipped * w).sum(Kind::Float) / wsum).unwrap_or(0.0);
-            (kl, cf)
-        });
-        stats.actor_loss = sum_actor / count.max(1) as f64;
-        stats.critic_loss = sum_critic / count.max(1) as f64;
-        stats.bound_loss = sum_bound / count.max(1) as f64;
-        stats.approx_kl = kl;
-        stats.clip_fraction = clipfrac;
-        stats.steps = count;
-        stats.dropped_samples = dropped;
-        if self.cfg.kl_target > 0.0 {
-            if kl > 2.0 * self.cfg.kl_target {
-                self.actor_lr /= self.cfg.kl_lr_factor;
-            } else if kl < 0.5 * self.cfg.kl_target {
-                self.actor_lr *= self.cfg.kl_lr_factor;
-            }
-            let [lo, hi] = self.cfg.actor_lr_range;
-            self.actor_lr = self.actor_lr.clamp(lo, hi);
-        }
-        stats
-    }
-
     /// The policy checkpoint of the current weights and normaliser.
     pub fn to_checkpoint(
         &self,
@@ -527,95 +395,5 @@ impl Agent {
             config_hash: config_hash.to_string(),
             meta,
         })
-    }
-
-    /// Saves everything needed to continue training exactly: weights, optimiser moments and
-    /// step counts, the normaliser's sums and the adapted learning rate, plus the caller's
-    /// `extra` bytes (the trainer's own state), in one file (libtorch format, written
-    /// atomically), so that the agent and the caller's state can never be of different
-    /// iterations after a hard kill.
-    pub fn save_state(&self, path: &Path, extra: &[u8]) -> Result<()> {
-        let mut named: Vec<(String, Tensor)> = Vec::new();
-        for (name, t) in self.vs.variables() {
-            named.push((format!("var.{name}"), t));
-        }
-        for (tag, opt) in [("actor", &self.actor_opt), ("critic", &self.critic_opt)] {
-            let (m, v) = opt.moments();
-            for (i, t) in m.iter().enumerate() {
-                named.push((format!("opt.{tag}.m{i}"), t.shallow_clone()));
-            }
-            for (i, t) in v.iter().enumerate() {
-                named.push((format!("opt.{tag}.v{i}"), t.shallow_clone()));
-            }
-            named.push((format!("opt.{tag}.steps"), Tensor::from_slice(&[opt.steps])));
-        }
-        let (count, sum, sum_sq) = self.norm.raw();
-        named.push(("norm.count".into(), Tensor::from_slice(&[count])));
-        named.push(("norm.sum".into(), Tensor::from_slice(sum)));
-        named.push(("norm.sum_sq".into(), Tensor::from_slice(sum_sq)));
-        named.push(("actor_lr".into(), Tensor::from_slice(&[self.actor_lr])));
-        named.push(("extra".into(), Tensor::from_slice(extra)));
-        let named: Vec<(&str, &Tensor)> = named.iter().map(|(n, t)| (n.as_str(), t)).collect();
-        atomic_write::write_with(path, |tmp| {
-            Tensor::save_multi(&named, tmp).map_err(std::io::Error::other)
-        })
-        .map_err(|e| Error::State {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })
-    }
-
-    /// Restores a state written by [`Agent::save_state`] for an agent of the same shape, and
-    /// returns its `extra` bytes (`None` for a state written before they were saved).
-    pub fn load_state(&mut self, path: &Path) -> Result<Option<Vec<u8>>> {
-        let bad = |message: String| Error::State {
-            path: path.display().to_string(),
-            message,
-        };
-        let named: BTreeMap<String, Tensor> = Tensor::load_multi(path)?.into_iter().collect();
-        let get = |k: &str| named.get(k).ok_or_else(|| bad(format!("missing {k}")));
-        tch::no_grad(|| -> Result<()> {
-            for (name, mut t) in self.vs.variables() {
-                let src = get(&format!("var.{name}"))?;
-                if src.size() != t.size() {
-                    return Err(bad(format!(
-                        "{name}: shape {:?}, this agent has {:?}",
-                        src.size(),
-                        t.size()
-                    )));
-                }
-                t.copy_(&src.to_device(self.device));
-            }
-            Ok(())
-        })?;
-        for (tag, opt) in [
-            ("actor", &mut self.actor_opt),
-            ("critic", &mut self.critic_opt),
-        ] {
-            let (nm, nv) = (opt.moments().0.len(), opt.moments().1.len());
-            let m: Vec<Tensor> = (0..nm)
-                .map(|i| get(&format!("opt.{tag}.m{i}")).map(|t| t.to_device(self.device)))
-                .collect::<Result<_>>()?;
-            let v: Vec<Tensor> = (0..nv)
-                .map(|i| get(&format!("opt.{tag}.v{i}")).map(|t| t.to_device(self.device)))
-                .collect::<Result<_>>()?;
-            let steps =
-                i64::try_from(get(&format!("opt.{tag}.steps"))?).map_err(|e| bad(e.to_string()))?;
-            if !opt.set_moments(&m, &v, steps) {
-                return Err(bad(format!("optimiser {tag}: shapes differ")));
-            }
-        }
-        let count = f64::try_from(get("norm.count")?).map_err(|e| bad(e.to_string()))?;
-        let sum = Vec::<f64>::try_from(get("norm.sum")?).map_err(|e| bad(e.to_string()))?;
-        let sum_sq = Vec::<f64>::try_from(get("norm.sum_sq")?).map_err(|e| bad(e.to_string()))?;
-        if !self.norm.set_raw(count, &sum, &sum_sq) {
-            return Err(bad("normaliser size differs".into()));
-        }
-        self.actor_lr = f64::try_from(get("actor_lr")?).map_err(|e| bad(e.to_string()))?;
-        self.refresh_norm();
-        named
-            .get("extra")
-            .map(|t| Vec::<u8>::try_from(t).map_err(|e| bad(e.to_string())))
-            .transpose()
     }
 }

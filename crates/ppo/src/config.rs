@@ -309,7 +309,7 @@ impl Resolved {
 }
 
 impl PpoConfig {
-    /// The preset with the overrides applied, range-checked.
+    /// The preset with the overrides applied, range-checked ([`Resolved::validate`]).
     pub fn resolve(&self) -> Result<Resolved> {
         let mut r = Resolved::preset(self.preset);
         r.device = self.device;
@@ -346,6 +346,16 @@ impl PpoConfig {
             kl_lr_factor,
             actor_lr_range
         );
+        r.validate()?;
+        Ok(r)
+    }
+}
+
+impl Resolved {
+    /// Every value in its range (rates positive, γ and λ in (0, 1), a fixed actor rate
+    /// inside the adaptive range when the KL rule is on, ...); the error names the key.
+    pub fn validate(&self) -> Result<()> {
+        let r = self;
         let positive = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -436,6 +446,6 @@ impl PpoConfig {
                 ));
             }
         }
-        Ok(r)
+        Ok(())
     }
 }

@@ -80,6 +80,16 @@ impl EnvModel {
         })
     }
 
+    /// This model with other episode settings (the test protocol's, say): the character (its
+    /// overrides already applied), clip, physics, actions and reward stay as they are.
+    pub fn with_episode(&self, episode: EpisodeConfig) -> Result<Self> {
+        episode.validate()?;
+        Ok(Self {
+            episode,
+            ..self.clone()
+        })
+    }
+
     /// Observation size (197 for humanoid3d).
     pub fn obs_dim(&self) -> usize {
         obs::obs_dim(self.character.num_joints())

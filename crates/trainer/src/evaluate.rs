@@ -57,31 +57,7 @@ pub fn test_model(model: &EnvModel, secs: f64) -> sim::Result<Arc<EnvModel>> {
         pose_termination_m: 0.0,
         ..model.episode.clone()
     };
-    // `model.character` already carries the run's overrides: rebuild from it without
-    // applying them a second time, keeping its fall bodies.
-    let mut sim_cfg = model.sim.clone();
-    sim_cfg.body_overrides.clear();
-    sim_cfg.fall_contact_bodies = model
-        .character
-        .joints
-        .iter()
-        .zip(&model.character.bodies)
-        .filter(|(_, b)| b.fall_contact)
-        .map(|(j, _)| j.name.clone())
-        .collect();
-    if sim_cfg.fall_contact_bodies.is_empty() {
-        sim_cfg.fall_contact_bodies = vec![model.character.joints[0].name.clone()];
-    }
-    let reward = sim::RewardConfig::default();
-    let mut m = EnvModel::new(
-        &model.character,
-        model.clip.clone(),
-        sim_cfg,
-        episode,
-        &reward,
-    )?;
-    m.reward = model.reward.clone();
-    Ok(Arc::new(m))
+    Ok(Arc::new(model.with_episode(episode)?))
 }
 
 /// A batched deterministic policy: `(observations, rows, physical actions out)`.
@@ -121,14 +97,10 @@ pub fn evaluate(
     let mut fell = vec![false; n];
     let mut invalid = vec![false; n];
     let mut strayed = vec![false; n];
-    let (mut err_g, mut err_l, mut err_n) = (0.0f64, 0.0f64, 0u64);
     let c = &model.character;
-    let control_dt_secs = model.control_dt_secs();
-    let mut flight = motion::airborne::FlightMeter::new(c, control_dt_secs);
+    let mut tally = Tally::new(c, model.control_dt_secs());
     // Per episode, the root's highest point (m).
     let mut peak_root_m = vec![f32::NEG_INFINITY; n];
-    let mut bodies = vec![motion::Transform::default(); c.num_joints()];
-    let (mut lateral_sum, mut lateral_sq) = (0.0f64, 0.0f64);
     while active.iter().any(|x| *x) {
         act(&obs, n, &mut actions);
         let infos: Vec<Option<sim::StepInfo>> = envs
@@ -143,31 +115,9 @@ pub fn evaluate(
             ret[i] += f64::from(info.reward.total);
             len[i] += 1;
             let s = envs[i].state();
-            let r = envs[i].reference().state();
-            let nj = c.num_joints();
-            let (mut g, mut l, mut body) = (0.0f64, 0.0f64, 0.0f64);
-            for j in 0..nj {
-                g += f64::from(s.joint_pos_m[j].distance(r.joint_pos_m[j]));
-                let ls = s.joint_pos_m[j] - s.root_pos_m();
-                let lr = r.joint_pos_m[j] - r.root_pos_m();
-                l += f64::from(ls.distance(lr));
-                body += f64::from(s.body_pos_m[j].distance(r.body_pos_m[j]));
-            }
-            for ((t, p), q) in bodies.iter_mut().zip(&s.body_pos_m).zip(&s.body_rot) {
-                t.translation = *p;
-                t.rotation = *q;
-            }
-            let lowest_m = motion::airborne::lowest_point_m(c, &bodies);
-            flight.add(lowest_m, s.root_pos_m().y);
+            let body_err_m = tally.add(c, s, envs[i].reference().state());
             peak_root_m[i] = peak_root_m[i].max(s.root_pos_m().y);
-            let right = motion::math::heading_rot(r.root_rot()) * glam::Vec3::Z;
-            let lateral_m = f64::from((s.com_m(c) - r.com_m(c)).dot(right));
-            lateral_sum += lateral_m;
-            lateral_sq += lateral_m * lateral_m;
-            err_g += g / nj as f64;
-            err_l += l / nj as f64;
-            err_n += 1;
-            if len[i] > 1 && body / nj as f64 > 0.5 {
+            if len[i] > 1 && body_err_m > STRAYED_BODY_ERR_M {
                 strayed[i] = true;
             }
             if info.done != Done::Running {
@@ -180,7 +130,8 @@ pub fn evaluate(
     let k = n.max(1) as f64;
     let mean_return = ret.iter().sum::<f64>() / k;
     let cycle_secs = model.clip.duration_secs();
-    let sim_flight = flight.flight(cycle_secs);
+    let sim_flight = tally.flight.flight(cycle_secs);
+    let err_n = tally.steps.max(1) as f64;
     let clip_flight =
         motion::airborne::clip_flight(c, &model.clip).context("measuring the clip's own flight")?;
     let standing_m = motion::airborne::standing_root_height_m(c);
@@ -202,13 +153,76 @@ pub fn evaluate(
             .filter(|(f, s)| !**f && !**s)
             .count() as f64
             / k,
-        mpjpe_mm: 1000.0 * err_g / err_n.max(1) as f64,
-        mpjpe_local_mm: 1000.0 * err_l / err_n.max(1) as f64,
+        mpjpe_mm: 1000.0 * tally.mpjpe_sum_m / err_n,
+        mpjpe_local_mm: 1000.0 * tally.mpjpe_local_sum_m / err_n,
         airborne_secs_per_cycle: sim_flight.airborne_secs_per_cycle,
         clip_airborne_secs_per_cycle: clip_flight.airborne_secs_per_cycle,
         peak_root_height_m,
         clip_peak_root_height_m: clip_flight.peak_root_height_m,
-        com_lateral_offset_m: lateral_sum / err_n.max(1) as f64,
-        com_lateral_rms_m: (lateral_sq / err_n.max(1) as f64).sqrt(),
+        com_lateral_offset_m: tally.lateral_sum_m / err_n,
+        com_lateral_rms_m: (tally.lateral_sq_m2 / err_n).sqrt(),
     })
+}
+
+/// An episode whose mean body-position error exceeds this (m) at any step after its first
+/// has strayed from the clip: it does not count as a success even without a fall.
+const STRAYED_BODY_ERR_M: f64 = 0.5;
+
+/// Sums over every test step of every episode, for the report's means.
+struct Tally {
+    /// Steps added.
+    steps: u64,
+    /// Per step, the mean joint-position error (m), summed: world frame and root-relative.
+    mpjpe_sum_m: f64,
+    mpjpe_local_sum_m: f64,
+    /// The centre of mass's offset from the clip's along the clip's right (m), and its
+    /// square, summed.
+    lateral_sum_m: f64,
+    lateral_sq_m2: f64,
+    /// Airborne time of the simulated character.
+    flight: motion::airborne::FlightMeter,
+    /// Scratch: the bodies' transforms.
+    bodies: Vec<motion::Transform>,
+}
+
+impl Tally {
+    fn new(c: &motion::Character, control_dt_secs: f64) -> Self {
+        Self {
+            steps: 0,
+            mpjpe_sum_m: 0.0,
+            mpjpe_local_sum_m: 0.0,
+            lateral_sum_m: 0.0,
+            lateral_sq_m2: 0.0,
+            flight: motion::airborne::FlightMeter::new(c, control_dt_secs),
+            bodies: vec![motion::Transform::default(); c.num_joints()],
+        }
+    }
+
+    /// Adds one step of simulated state `s` against the reference `r`; returns the step's
+    /// mean body-position error (m).
+    fn add(&mut self, c: &motion::Character, s: &sim::CharState, r: &sim::CharState) -> f64 {
+        let nj = c.num_joints();
+        let (mut g, mut l, mut body) = (0.0f64, 0.0f64, 0.0f64);
+        for j in 0..nj {
+            g += f64::from(s.joint_pos_m[j].distance(r.joint_pos_m[j]));
+            let ls = s.joint_pos_m[j] - s.root_pos_m();
+            let lr = r.joint_pos_m[j] - r.root_pos_m();
+            l += f64::from(ls.distance(lr));
+            body += f64::from(s.body_pos_m[j].distance(r.body_pos_m[j]));
+        }
+        for ((t, p), q) in self.bodies.iter_mut().zip(&s.body_pos_m).zip(&s.body_rot) {
+            t.translation = *p;
+            t.rotation = *q;
+        }
+        let lowest_m = motion::airborne::lowest_point_m(c, &self.bodies);
+        self.flight.add(lowest_m, s.root_pos_m().y);
+        let right = motion::math::heading_rot(r.root_rot()) * glam::Vec3::Z;
+        let lateral_m = f64::from((s.com_m(c) - r.com_m(c)).dot(right));
+        self.lateral_sum_m += lateral_m;
+        self.lateral_sq_m2 += lateral_m * lateral_m;
+        self.mpjpe_sum_m += g / nj as f64;
+        self.mpjpe_local_sum_m += l / nj as f64;
+        self.steps += 1;
+        body / nj as f64
+    }
 }

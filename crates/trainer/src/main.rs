@@ -10,7 +10,6 @@ mod inspect_motion;
 mod metrics_row;
 mod paths;
 mod plot;
-mod png;
 mod repair_motion;
 mod run_files;
 mod train;

@@ -1,10 +1,12 @@
 //! `trainer plot runs/<name> --out curve.png`: the learning curve from metrics.jsonl —
 //! normalized (test) return and mean training episode length, against samples and against
-//! wall-clock minutes — drawn into a PNG without plotting dependencies.
+//! wall-clock minutes — drawn with plotters and written as a PNG.
 
 use std::path::PathBuf;
 
 use anyhow::{Context as _, Result};
+use image::ImageEncoder as _;
+use plotters::prelude::*;
 
 /// Arguments of `trainer plot`.
 #[derive(clap::Args)]
@@ -16,318 +18,211 @@ pub struct Args {
     pub out: PathBuf,
 }
 
-const W: usize = 1000;
-const H: usize = 660;
+/// The image's size (px).
+const WIDTH_PX: u32 = 1100;
+const HEIGHT_PX: u32 = 760;
 
-struct Canvas {
-    px: Vec<u8>,
-}
+/// The font family the labels use (registered from egui's Ubuntu Light).
+const FONT: &str = "sans-serif";
 
-impl Canvas {
-    fn new() -> Self {
-        Self {
-            px: vec![255; W * H * 3],
-        }
-    }
-    fn set(&mut self, x: i64, y: i64, c: [u8; 3]) {
-        if x >= 0 && y >= 0 && (x as usize) < W && (y as usize) < H {
-            let i = (y as usize * W + x as usize) * 3;
-            self.px[i..i + 3].copy_from_slice(&c);
-        }
-    }
-    fn line(&mut self, (x0, y0): (f64, f64), (x1, y1): (f64, f64), c: [u8; 3], thick: i64) {
-        let n = ((x1 - x0).abs().max((y1 - y0).abs()) as usize).max(1);
-        for k in 0..=n {
-            let t = k as f64 / n as f64;
-            let (x, y) = (x0 + (x1 - x0) * t, y0 + (y1 - y0) * t);
-            for dx in 0..thick {
-                for dy in 0..thick {
-                    self.set(x as i64 + dx, y as i64 + dy, c);
-                }
-            }
-        }
-    }
-    fn text(&mut self, x: i64, y: i64, s: &str, scale: i64) {
-        let mut cx = x;
-        for ch in s.chars() {
-            if let Some(rows) = glyph(ch.to_ascii_uppercase()) {
-                for (r, row) in rows.iter().enumerate() {
-                    for (c, b) in row.bytes().enumerate() {
-                        if b == b'#' {
-                            for dx in 0..scale {
-                                for dy in 0..scale {
-                                    self.set(
-                                        cx + c as i64 * scale + dx,
-                                        y + r as i64 * scale + dy,
-                                        [0, 0, 0],
-                                    );
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-            cx += 6 * scale;
-        }
-    }
-}
+/// The curves' colour and the test points' marker radius (px).
+const CURVE: RGBColor = RGBColor(200, 40, 40);
+const MARKER_RADIUS_PX: i32 = 3;
+/// Series with more points than this (one per iteration) are drawn as a line only.
+const MAX_MARKED_POINTS: usize = 200;
 
-fn glyph(c: char) -> Option<[&'static str; 7]> {
-    Some(match c {
-        '0' => [
-            ".###.", "#...#", "#..##", "#.#.#", "##..#", "#...#", ".###.",
-        ],
-        '1' => [
-            "..#..", ".##..", "..#..", "..#..", "..#..", "..#..", ".###.",
-        ],
-        '2' => [
-            ".###.", "#...#", "....#", "...#.", "..#..", ".#...", "#####",
-        ],
-        '3' => [
-            "####.", "....#", "....#", ".###.", "....#", "....#", "####.",
-        ],
-        '4' => [
-            "...#.", "..##.", ".#.#.", "#..#.", "#####", "...#.", "...#.",
-        ],
-        '5' => [
-            "#####", "#....", "####.", "....#", "....#", "#...#", ".###.",
-        ],
-        '6' => [
-            ".###.", "#....", "#....", "####.", "#...#", "#...#", ".###.",
-        ],
-        '7' => [
-            "#####", "....#", "...#.", "..#..", ".#...", ".#...", ".#...",
-        ],
-        '8' => [
-            ".###.", "#...#", "#...#", ".###.", "#...#", "#...#", ".###.",
-        ],
-        '9' => [
-            ".###.", "#...#", "#...#", ".####", "....#", "....#", ".###.",
-        ],
-        '.' => [
-            ".....", ".....", ".....", ".....", ".....", ".##..", ".##..",
-        ],
-        '-' => [
-            ".....", ".....", ".....", "#####", ".....", ".....", ".....",
-        ],
-        '(' => [
-            "...#.", "..#..", ".#...", ".#...", ".#...", "..#..", "...#.",
-        ],
-        ')' => [
-            ".#...", "..#..", "...#.", "...#.", "...#.", "..#..", ".#...",
-        ],
-        'A' => [
-            ".###.", "#...#", "#...#", "#####", "#...#", "#...#", "#...#",
-        ],
-        'D' => [
-            "####.", "#...#", "#...#", "#...#", "#...#", "#...#", "####.",
-        ],
-        'E' => [
-            "#####", "#....", "#....", "####.", "#....", "#....", "#####",
-        ],
-        'G' => [
-            ".###.", "#...#", "#....", "#.###", "#...#", "#...#", ".###.",
-        ],
-        'H' => [
-            "#...#", "#...#", "#...#", "#####", "#...#", "#...#", "#...#",
-        ],
-        'I' => [
-            ".###.", "..#..", "..#..", "..#..", "..#..", "..#..", ".###.",
-        ],
-        'L' => [
-            "#....", "#....", "#....", "#....", "#....", "#....", "#####",
-        ],
-        'M' => [
-            "#...#", "##.##", "#.#.#", "#.#.#", "#...#", "#...#", "#...#",
-        ],
-        'N' => [
-            "#...#", "##..#", "#.#.#", "#..##", "#...#", "#...#", "#...#",
-        ],
-        'O' => [
-            ".###.", "#...#", "#...#", "#...#", "#...#", "#...#", ".###.",
-        ],
-        'P' => [
-            "####.", "#...#", "#...#", "####.", "#....", "#....", "#....",
-        ],
-        'R' => [
-            "####.", "#...#", "#...#", "####.", "#.#..", "#..#.", "#...#",
-        ],
-        'S' => [
-            ".####", "#....", "#....", ".###.", "....#", "....#", "####.",
-        ],
-        'T' => [
-            "#####", "..#..", "..#..", "..#..", "..#..", "..#..", "..#..",
-        ],
-        'U' => [
-            "#...#", "#...#", "#...#", "#...#", "#...#", "#...#", ".###.",
-        ],
-        'W' => [
-            "#...#", "#...#", "#...#", "#.#.#", "#.#.#", "##.##", "#...#",
-        ],
-        'Z' => [
-            "#####", "....#", "...#.", "..#..", ".#...", "#....", "#####",
-        ],
-        ' ' => [
-            ".....", ".....", ".....", ".....", ".....", ".....", ".....",
-        ],
-        _ => return None,
-    })
-}
-
-fn fmt_tick(v: f64) -> String {
-    if v == 0.0 {
-        "0".into()
-    } else if v.abs() >= 100.0 {
-        format!("{v:.0}")
-    } else if v.abs() >= 10.0 {
-        format!("{v:.1}")
-    } else {
-        format!("{v:.2}")
-    }
-}
-
-/// One panel: `points` (x, y) drawn in the rectangle at (`x0`, `y0`) of size `w` × `h`.
-#[allow(clippy::too_many_arguments, reason = "a panel's geometry and labels")]
-fn panel(
-    c: &mut Canvas,
-    x0: f64,
-    y0: f64,
-    w: f64,
-    h: f64,
-    points: &[(f64, f64)],
-    title: &str,
-    xlabel: &str,
+/// One of the four panels.
+struct Panel<'a> {
+    title: &'a str,
+    x_label: &'a str,
+    y_label: &'a str,
+    /// The series' name in the legend.
+    legend: &'a str,
+    points: &'a [(f64, f64)],
+    /// The y axis's top; `None`: 10% above the highest point.
     y_max: Option<f64>,
-) {
-    let black = [0, 0, 0];
-    let grey = [215, 215, 215];
-    c.line((x0, y0 + h), (x0 + w, y0 + h), black, 2);
-    c.line((x0, y0), (x0, y0 + h), black, 2);
-    c.text(x0 as i64, (y0 - 26.0) as i64, title, 2);
-    c.text(
-        (x0 + w / 2.0 - 40.0) as i64,
-        (y0 + h + 30.0) as i64,
-        xlabel,
-        2,
-    );
-    let xmax = points.iter().map(|p| p.0).fold(0.0, f64::max).max(1e-9);
-    let ymax = y_max
-        .unwrap_or_else(|| points.iter().map(|p| p.1).fold(0.0, f64::max) * 1.1)
+}
+
+/// The learning curve's series, each against samples (M) and wall-clock (min).
+#[derive(Default)]
+struct Curves {
+    nr_by_samples: Vec<(f64, f64)>,
+    nr_by_minutes: Vec<(f64, f64)>,
+    len_by_samples: Vec<(f64, f64)>,
+    len_by_minutes: Vec<(f64, f64)>,
+}
+
+/// Draws one panel into `area`.
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    p: &Panel<'_>,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let x_max = p.points.iter().map(|q| q.0).fold(0.0, f64::max).max(1e-9) * 1.02;
+    let y_max = p
+        .y_max
+        .unwrap_or_else(|| p.points.iter().map(|q| q.1).fold(0.0, f64::max) * 1.1)
         .max(1e-9);
-    for k in 0..=4 {
-        let fy = k as f64 / 4.0;
-        let y = y0 + h - fy * h;
-        c.line((x0, y), (x0 + w, y), grey, 1);
-        c.text(
-            (x0 - 58.0) as i64,
-            (y - 6.0) as i64,
-            &fmt_tick(fy * ymax),
-            2,
-        );
-        let x = x0 + fy * w;
-        c.text(
-            (x - 12.0) as i64,
-            (y0 + h + 8.0) as i64,
-            &fmt_tick(fy * xmax),
-            2,
-        );
+    let mut chart = ChartBuilder::on(area)
+        .caption(p.title, (FONT, 22))
+        .margin(12)
+        .x_label_area_size(44)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..x_max, 0.0..y_max)
+        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    chart
+        .configure_mesh()
+        .x_desc(p.x_label)
+        .y_desc(p.y_label)
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    chart
+        .draw_series(LineSeries::new(
+            p.points.iter().copied(),
+            CURVE.stroke_width(2),
+        ))
+        .map_err(|e| anyhow::anyhow!("plot: {e}"))?
+        .label(p.legend)
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], CURVE.stroke_width(2)));
+    if p.points.len() <= MAX_MARKED_POINTS {
+        chart
+            .draw_series(
+                p.points
+                    .iter()
+                    .map(|&q| Circle::new(q, MARKER_RADIUS_PX, CURVE.filled())),
+            )
+            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
     }
-    let map = |p: &(f64, f64)| (x0 + p.0 / xmax * w, y0 + h - (p.1 / ymax).min(1.0) * h);
-    for pair in points.windows(2) {
-        c.line(map(&pair[0]), map(&pair[1]), [200, 40, 40], 2);
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .label_font((FONT, 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    Ok(())
+}
+
+/// The four panels as an RGB image (`WIDTH_PX` × `HEIGHT_PX`, 3 bytes per pixel).
+fn render(c: &Curves, run_name: &str) -> Result<Vec<u8>> {
+    // Registering twice (a second plot in one process) replaces the same font.
+    plotters::style::register_font(FONT, FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT)
+        .map_err(|_| anyhow::anyhow!("plot: the built-in font did not load"))?;
+    let mut px = vec![255u8; (WIDTH_PX * HEIGHT_PX * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut px, (WIDTH_PX, HEIGHT_PX)).into_drawing_area();
+        root.fill(&WHITE)
+            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        let root = root
+            .titled(&format!("learning curve: {run_name}"), (FONT, 26))
+            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        let areas = root.split_evenly((2, 2));
+        let nr = "normalized test return (1 = max)";
+        let len = "mean training episode (s)";
+        let panels = [
+            Panel {
+                title: "normalized return",
+                x_label: "samples (millions)",
+                y_label: nr,
+                legend: "test return / max",
+                points: &c.nr_by_samples,
+                y_max: Some(1.0),
+            },
+            Panel {
+                title: "normalized return",
+                x_label: "wall-clock (minutes)",
+                y_label: nr,
+                legend: "test return / max",
+                points: &c.nr_by_minutes,
+                y_max: Some(1.0),
+            },
+            Panel {
+                title: "episode length",
+                x_label: "samples (millions)",
+                y_label: len,
+                legend: "training episodes",
+                points: &c.len_by_samples,
+                y_max: None,
+            },
+            Panel {
+                title: "episode length",
+                x_label: "wall-clock (minutes)",
+                y_label: len,
+                legend: "training episodes",
+                points: &c.len_by_minutes,
+                y_max: None,
+            },
+        ];
+        for (area, panel) in areas.iter().zip(&panels) {
+            draw_panel(area, panel)?;
+        }
+        root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
     }
-    for p in points {
-        let (x, y) = map(p);
-        c.line((x - 2.0, y - 2.0), (x + 2.0, y + 2.0), [200, 40, 40], 2);
-    }
+    Ok(px)
 }
 
 /// Runs `trainer plot`.
 pub fn run(args: &Args) -> Result<()> {
-    let path = runspec::RunFolder::new(&args.run).metrics();
+    let folder = runspec::RunFolder::new(&args.run);
+    let path = folder.metrics();
     let text =
         std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    let mut nr_s = Vec::new();
-    let mut nr_t = Vec::new();
-    let mut len_s = Vec::new();
-    let mut len_t = Vec::new();
     let (rows, problem) = runspec::parse_metrics(&text, &path.display().to_string());
     if let Some(p) = problem {
         eprintln!("trainer plot: skipping unreadable lines, the first: {p}");
     }
+    // Episode lengths are logged in control steps: seconds need the run's control rate.
+    let control_hz = match runspec::EnvSpec::load_run_file(&folder.config()) {
+        Ok(spec) => spec.sim.control_hz,
+        Err(e) => {
+            let hz = sim::SimConfig::default().control_hz;
+            eprintln!("trainer plot: {e}; episode lengths assume the default {hz} Hz control rate");
+            hz
+        }
+    };
+    let mut c = Curves::default();
     for r in &rows {
         let samples_m = r.samples as f64 / 1e6;
         let minutes = r.wall_secs / 60.0;
         if r.tested
             && let Some(nr) = r.normalized_return
         {
-            nr_s.push((samples_m, nr));
-            nr_t.push((minutes, nr));
+            c.nr_by_samples.push((samples_m, nr));
+            c.nr_by_minutes.push((minutes, nr));
         }
         if let Some(l) = r.episode_len_mean {
-            let secs = l / 30.0;
-            len_s.push((samples_m, secs));
-            len_t.push((minutes, secs));
+            let secs = l / control_hz;
+            c.len_by_samples.push((samples_m, secs));
+            c.len_by_minutes.push((minutes, secs));
         }
     }
     anyhow::ensure!(
-        !len_s.is_empty() || !nr_s.is_empty(),
+        !c.len_by_samples.is_empty() || !c.nr_by_samples.is_empty(),
         "{}: no iterations logged yet",
         path.display()
     );
-    let mut c = Canvas::new();
-    panel(
-        &mut c,
-        80.0,
-        50.0,
-        380.0,
-        220.0,
-        &nr_s,
-        "NORMALIZED RETURN",
-        "SAMPLES (M)",
-        Some(1.0),
+    let name = args.run.file_name().map_or_else(
+        || args.run.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
     );
-    panel(
-        &mut c,
-        580.0,
-        50.0,
-        380.0,
-        220.0,
-        &nr_t,
-        "NORMALIZED RETURN",
-        "WALL (MIN)",
-        Some(1.0),
-    );
-    panel(
-        &mut c,
-        80.0,
-        380.0,
-        380.0,
-        220.0,
-        &len_s,
-        "EPISODE LENGTH (S)",
-        "SAMPLES (M)",
-        None,
-    );
-    panel(
-        &mut c,
-        580.0,
-        380.0,
-        380.0,
-        220.0,
-        &len_t,
-        "EPISODE LENGTH (S)",
-        "WALL (MIN)",
-        None,
-    );
-    let png = crate::png::encode(W as u32, H as u32, &c.px);
+    let px = render(&c, &name)?;
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(&px, WIDTH_PX, HEIGHT_PX, image::ExtendedColorType::Rgb8)
+        .context("encoding the PNG")?;
     policy::write_atomic(&args.out, &png)
         .with_context(|| format!("writing {}", args.out.display()))?;
     println!(
         "plot: {} ({} test points, {} iterations)",
         args.out.display(),
-        nr_s.len(),
-        len_s.len()
+        c.nr_by_samples.len(),
+        c.len_by_samples.len()
     );
     Ok(())
 }

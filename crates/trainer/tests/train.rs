@@ -93,8 +93,13 @@ fn smoke_run_writes_a_complete_run_folder() {
         &bytes[..8],
         &[0x89, b'P', b'N', b'G', 0x0D, 0x0A, 0x1A, 0x0A]
     );
-    // 1000 × 660 RGB (the IHDR width and height, big-endian at bytes 16..24).
-    assert_eq!(&bytes[16..24], &[0, 0, 3, 232, 0, 0, 2, 148]);
+    // 1100 × 760 RGB (the IHDR width and height, big-endian at bytes 16..24).
+    assert_eq!(&bytes[16..24], &[0, 0, 4, 76, 0, 0, 2, 248]);
+    // The curves are drawn in (200, 40, 40) and the labels in black: both are there.
+    let img = image::load_from_memory(&bytes).unwrap().to_rgb8();
+    let count = |c: [u8; 3]| img.pixels().filter(|p| p.0 == c).count();
+    assert!(count([200, 40, 40]) > 50, "no curve drawn");
+    assert!(count([0, 0, 0]) > 500, "no axes or labels drawn");
     // eval --json reports the documented keys.
     let (ok, out, err) = trainer(&["eval", run.to_str().unwrap(), "--episodes", "2", "--json"]);
     assert!(ok, "{err}");

@@ -185,117 +185,13 @@ pub fn parse_character(
         serde_json::from_str(ctrl_text).map_err(|e| Error::json(ctrl_source, &e))?;
     let bad = |field: String, msg: String| Error::invalid(char_source, field, msg);
 
-    let mut joints = Vec::with_capacity(file.skeleton.joints.len());
-    for (i, jd) in file.skeleton.joints.iter().enumerate() {
-        let at = format!("Skeleton.Joints[{i}] ({})", jd.name);
-        if jd.id != i as i64 {
-            return Err(bad(
-                format!("{at}.ID"),
-                format!(
-                    "expected ID {i} (joints are listed in ID order), found {}",
-                    jd.id
-                ),
-            ));
-        }
-        let kind = match jd.kind.as_str() {
-            "none" => JointKind::Free,
-            "spherical" => JointKind::Spherical,
-            "revolute" => JointKind::Revolute,
-            "fixed" => JointKind::Fixed,
-            "prismatic" | "planar" => {
-                return Err(bad(
-                    format!("{at}.Type"),
-                    format!(
-                        "joint type '{}' is not supported (only none, spherical, revolute, fixed)",
-                        jd.kind
-                    ),
-                ));
-            }
-            other => {
-                return Err(bad(
-                    format!("{at}.Type"),
-                    format!(
-                        "unknown joint type '{other}'; expected none, spherical, revolute or fixed"
-                    ),
-                ));
-            }
-        };
-        if [jd.attach_theta_x, jd.attach_theta_y, jd.attach_theta_z]
-            .iter()
-            .any(|&t| t != 0.0)
-        {
-            return Err(bad(
-                format!("{at}.AttachTheta*"),
-                "rotated joint frames are not supported (AttachTheta must be 0)".into(),
-            ));
-        }
-        if jd
-            .force_lim
-            .is_some_and(|f| f.is_finite() && !matches!(kind, JointKind::Free | JointKind::Fixed))
-        {
-            return Err(bad(
-                format!("{at}.ForceLim"),
-                "ForceLim applies to prismatic/planar joints, which are not supported".into(),
-            ));
-        }
-        let parent = match (jd.parent, i) {
-            (-1, 0) => None,
-            (p, _) if p >= 0 && (p as usize) < i => Some(p as usize),
-            (p, _) => {
-                return Err(bad(
-                    format!("{at}.Parent"),
-                    format!(
-                        "parent {p} must be -1 for joint 0 and an earlier joint's ID otherwise"
-                    ),
-                ));
-            }
-        };
-        let pairs = [
-            [jd.lim_low0, jd.lim_high0],
-            [jd.lim_low1, jd.lim_high1],
-            [jd.lim_low2, jd.lim_high2],
-        ];
-        let limits_rad: Vec<[f32; 2]> = match kind {
-            JointKind::Revolute if jd.lim_low0 <= jd.lim_high0 => {
-                vec![[jd.lim_low0 as f32, jd.lim_high0 as f32]]
-            }
-            JointKind::Spherical => {
-                let valid = pairs.iter().filter(|[l, h]| l <= h).count();
-                match valid {
-                    3 => pairs.iter().map(|&[l, h]| [l as f32, h as f32]).collect(),
-                    0 => Vec::new(),
-                    _ => {
-                        return Err(bad(
-                            format!("{at}.LimLow*/LimHigh*"),
-                            "a spherical joint needs limits on all three axes or on none".into(),
-                        ));
-                    }
-                }
-            }
-            _ => Vec::new(),
-        };
-        let torque_limit_nm = match kind {
-            JointKind::Free | JointKind::Fixed => None,
-            _ => jd.torque_lim.filter(|t| t.is_finite()).map(|t| t as f32),
-        };
-        let offset_m = if i == 0 {
-            Vec3::ZERO
-        } else {
-            Vec3::new(jd.attach_x as f32, jd.attach_y as f32, jd.attach_z as f32)
-        };
-        joints.push(Joint {
-            name: jd.name.clone(),
-            kind,
-            parent,
-            offset_m,
-            limits_rad,
-            torque_limit_nm,
-            pose_weight: jd.diff_weight as f32,
-            end_effector: jd.is_end_effector != 0,
-            kp_nm_per_rad: 0.0,
-            kd_nm_s_per_rad: 0.0,
-        });
-    }
+    let joints = file
+        .skeleton
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(i, jd)| parse_joint(i, jd, char_source))
+        .collect::<Result<Vec<_>>>()?;
 
     if file.body_defs.len() != joints.len() {
         return Err(bad(
@@ -307,70 +203,212 @@ pub fn parse_character(
             ),
         ));
     }
-    let mut bodies = Vec::with_capacity(joints.len());
-    for (i, bd) in file.body_defs.iter().enumerate() {
-        let at = format!("BodyDefs[{i}] ({})", bd.name);
-        if bd.id != i as i64 {
+    let bodies = file
+        .body_defs
+        .iter()
+        .enumerate()
+        .map(|(i, bd)| parse_body(i, bd, char_source))
+        .collect::<Result<Vec<_>>>()?;
+
+    let mut joints = joints;
+    let mirror_pairs = apply_controller(&ctrl, ctrl_source, &mut joints)?;
+
+    let name = Path::new(char_source).file_stem().map_or_else(
+        || "character".to_owned(),
+        |s| s.to_string_lossy().into_owned(),
+    );
+    let character = Character {
+        name,
+        joints,
+        bodies,
+        mirror_pairs,
+    };
+    character.validate(char_source)?;
+    Ok(character)
+}
+
+/// Joint `i` of the skeleton (its PD gains are set from the controller file afterwards).
+fn parse_joint(i: usize, jd: &JointDef, char_source: &str) -> Result<Joint> {
+    let bad = |field: String, msg: String| Error::invalid(char_source, field, msg);
+    let at = format!("Skeleton.Joints[{i}] ({})", jd.name);
+    if jd.id != i as i64 {
+        return Err(bad(
+            format!("{at}.ID"),
+            format!(
+                "expected ID {i} (joints are listed in ID order), found {}",
+                jd.id
+            ),
+        ));
+    }
+    let kind = match jd.kind.as_str() {
+        "none" => JointKind::Free,
+        "spherical" => JointKind::Spherical,
+        "revolute" => JointKind::Revolute,
+        "fixed" => JointKind::Fixed,
+        "prismatic" | "planar" => {
             return Err(bad(
-                format!("{at}.ID"),
-                format!("expected ID {i}, found {}", bd.id),
-            ));
-        }
-        if [bd.attach_theta_x, bd.attach_theta_y, bd.attach_theta_z]
-            .iter()
-            .any(|&t| t != 0.0)
-        {
-            return Err(bad(
-                format!("{at}.AttachTheta*"),
-                "rotated bodies are not supported (AttachTheta must be 0)".into(),
-            ));
-        }
-        if bd.col_group != 1 && bd.col_group != -1 {
-            return Err(bad(
-                format!("{at}.ColGroup"),
+                format!("{at}.Type"),
                 format!(
-                    "only ColGroup 1 or -1 (collide with everything) is supported, found {}",
-                    bd.col_group
+                    "joint type '{}' is not supported (only none, spherical, revolute, fixed)",
+                    jd.kind
                 ),
             ));
         }
-        let shape = match bd.shape.as_str() {
-            "sphere" => Shape::Sphere {
-                radius_m: (bd.param0 / 2.0) as f32,
-            },
-            "capsule" => Shape::Capsule {
-                radius_m: (bd.param0 / 2.0) as f32,
-                length_m: bd.param1 as f32,
-            },
-            "cylinder" => Shape::Cylinder {
-                radius_m: (bd.param0 / 2.0) as f32,
-                length_m: bd.param1 as f32,
-            },
-            "box" => Shape::Box {
-                size_m: Vec3::new(bd.param0 as f32, bd.param1 as f32, bd.param2 as f32),
-            },
-            other => {
-                return Err(bad(
-                    format!("{at}.Shape"),
-                    format!("unknown shape '{other}'; expected sphere, capsule, cylinder or box"),
-                ));
-            }
-        };
-        bodies.push(Body {
-            shape,
-            offset_m: Vec3::new(bd.attach_x as f32, bd.attach_y as f32, bd.attach_z as f32),
-            mass_kg: bd.mass as f32,
-            fall_contact: bd.enable_fall_contact != 0,
-            color_rgba: [
-                bd.color_r as f32,
-                bd.color_g as f32,
-                bd.color_b as f32,
-                bd.color_a as f32,
-            ],
-        });
+        other => {
+            return Err(bad(
+                format!("{at}.Type"),
+                format!(
+                    "unknown joint type '{other}'; expected none, spherical, revolute or fixed"
+                ),
+            ));
+        }
+    };
+    if [jd.attach_theta_x, jd.attach_theta_y, jd.attach_theta_z]
+        .iter()
+        .any(|&t| t != 0.0)
+    {
+        return Err(bad(
+            format!("{at}.AttachTheta*"),
+            "rotated joint frames are not supported (AttachTheta must be 0)".into(),
+        ));
     }
+    if jd
+        .force_lim
+        .is_some_and(|f| f.is_finite() && !matches!(kind, JointKind::Free | JointKind::Fixed))
+    {
+        return Err(bad(
+            format!("{at}.ForceLim"),
+            "ForceLim applies to prismatic/planar joints, which are not supported".into(),
+        ));
+    }
+    let parent = match (jd.parent, i) {
+        (-1, 0) => None,
+        (p, _) if p >= 0 && (p as usize) < i => Some(p as usize),
+        (p, _) => {
+            return Err(bad(
+                format!("{at}.Parent"),
+                format!("parent {p} must be -1 for joint 0 and an earlier joint's ID otherwise"),
+            ));
+        }
+    };
+    let pairs = [
+        [jd.lim_low0, jd.lim_high0],
+        [jd.lim_low1, jd.lim_high1],
+        [jd.lim_low2, jd.lim_high2],
+    ];
+    let limits_rad: Vec<[f32; 2]> = match kind {
+        JointKind::Revolute if jd.lim_low0 <= jd.lim_high0 => {
+            vec![[jd.lim_low0 as f32, jd.lim_high0 as f32]]
+        }
+        JointKind::Spherical => {
+            let valid = pairs.iter().filter(|[l, h]| l <= h).count();
+            match valid {
+                3 => pairs.iter().map(|&[l, h]| [l as f32, h as f32]).collect(),
+                0 => Vec::new(),
+                _ => {
+                    return Err(bad(
+                        format!("{at}.LimLow*/LimHigh*"),
+                        "a spherical joint needs limits on all three axes or on none".into(),
+                    ));
+                }
+            }
+        }
+        _ => Vec::new(),
+    };
+    let torque_limit_nm = match kind {
+        JointKind::Free | JointKind::Fixed => None,
+        _ => jd.torque_lim.filter(|t| t.is_finite()).map(|t| t as f32),
+    };
+    let offset_m = if i == 0 {
+        Vec3::ZERO
+    } else {
+        Vec3::new(jd.attach_x as f32, jd.attach_y as f32, jd.attach_z as f32)
+    };
+    Ok(Joint {
+        name: jd.name.clone(),
+        kind,
+        parent,
+        offset_m,
+        limits_rad,
+        torque_limit_nm,
+        pose_weight: jd.diff_weight as f32,
+        end_effector: jd.is_end_effector != 0,
+        kp_nm_per_rad: 0.0,
+        kd_nm_s_per_rad: 0.0,
+    })
+}
 
-    // PD gains.
+/// Body `i` of the character file.
+fn parse_body(i: usize, bd: &BodyDef, char_source: &str) -> Result<Body> {
+    let bad = |field: String, msg: String| Error::invalid(char_source, field, msg);
+    let at = format!("BodyDefs[{i}] ({})", bd.name);
+    if bd.id != i as i64 {
+        return Err(bad(
+            format!("{at}.ID"),
+            format!("expected ID {i}, found {}", bd.id),
+        ));
+    }
+    if [bd.attach_theta_x, bd.attach_theta_y, bd.attach_theta_z]
+        .iter()
+        .any(|&t| t != 0.0)
+    {
+        return Err(bad(
+            format!("{at}.AttachTheta*"),
+            "rotated bodies are not supported (AttachTheta must be 0)".into(),
+        ));
+    }
+    if bd.col_group != 1 && bd.col_group != -1 {
+        return Err(bad(
+            format!("{at}.ColGroup"),
+            format!(
+                "only ColGroup 1 or -1 (collide with everything) is supported, found {}",
+                bd.col_group
+            ),
+        ));
+    }
+    let shape = match bd.shape.as_str() {
+        "sphere" => Shape::Sphere {
+            radius_m: (bd.param0 / 2.0) as f32,
+        },
+        "capsule" => Shape::Capsule {
+            radius_m: (bd.param0 / 2.0) as f32,
+            length_m: bd.param1 as f32,
+        },
+        "cylinder" => Shape::Cylinder {
+            radius_m: (bd.param0 / 2.0) as f32,
+            length_m: bd.param1 as f32,
+        },
+        "box" => Shape::Box {
+            size_m: Vec3::new(bd.param0 as f32, bd.param1 as f32, bd.param2 as f32),
+        },
+        other => {
+            return Err(bad(
+                format!("{at}.Shape"),
+                format!("unknown shape '{other}'; expected sphere, capsule, cylinder or box"),
+            ));
+        }
+    };
+    Ok(Body {
+        shape,
+        offset_m: Vec3::new(bd.attach_x as f32, bd.attach_y as f32, bd.attach_z as f32),
+        mass_kg: bd.mass as f32,
+        fall_contact: bd.enable_fall_contact != 0,
+        color_rgba: [
+            bd.color_r as f32,
+            bd.color_g as f32,
+            bd.color_b as f32,
+            bd.color_a as f32,
+        ],
+    })
+}
+
+/// Sets each joint's PD gains from the controller file and returns its mirror pairs (from
+/// RightJoints/LeftJoints, or from the joints' names when both are absent).
+fn apply_controller(
+    ctrl: &ControllerFile,
+    ctrl_source: &str,
+    joints: &mut [Joint],
+) -> Result<Vec<(usize, usize)>> {
     let cbad = |field: String, msg: String| Error::invalid(ctrl_source, field, msg);
     if let Some(rate) = ctrl.query_rate.filter(|&r| r != 30.0) {
         return Err(cbad(
@@ -423,11 +461,11 @@ pub fn parse_character(
         j.kd_nm_s_per_rad = pd.kd as f32;
     }
 
-    let mirror_pairs = match (&ctrl.right_joints, &ctrl.left_joints) {
+    let mirror_pairs: Vec<(usize, usize)> = match (&ctrl.right_joints, &ctrl.left_joints) {
         (Some(r), Some(l)) if r.len() == l.len() => {
             r.iter().copied().zip(l.iter().copied()).collect()
         }
-        (None, None) => Character::mirror_pairs_from_names(&joints),
+        (None, None) => Character::mirror_pairs_from_names(joints),
         _ => {
             return Err(cbad(
                 "RightJoints/LeftJoints".into(),
@@ -436,16 +474,5 @@ pub fn parse_character(
         }
     };
 
-    let name = Path::new(char_source).file_stem().map_or_else(
-        || "character".to_owned(),
-        |s| s.to_string_lossy().into_owned(),
-    );
-    let character = Character {
-        name,
-        joints,
-        bodies,
-        mirror_pairs,
-    };
-    character.validate(char_source)?;
-    Ok(character)
+    Ok(mirror_pairs)
 }

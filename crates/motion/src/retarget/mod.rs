@@ -187,40 +187,8 @@ pub fn retarget(
     let (right, left) = (side("right")?, side("left")?);
     let bj = |j: usize| map.bvh_joint(j).unwrap_or(0);
 
-    // Axes: up from the option, left from the rest-pose hips, forward = left × up.
     let rest = bvh.rest_positions();
-    let up = match opts.up {
-        UpAxis::Y => Vec3::Y,
-        UpAxis::Z => Vec3::Z,
-    };
-    let left_dir = rest[bj(left[0])] - rest[bj(right[0])];
-    let left_dir = (left_dir - up * left_dir.dot(up))
-        .try_normalize()
-        .ok_or_else(|| {
-            Error::invalid(
-                src,
-                "BVH rest pose",
-                "the left and right hips coincide; cannot tell the facing direction",
-            )
-        })?;
-    let forward = left_dir.cross(up);
-    let conv = rotation_between_frames(up, forward, Vec3::Y, Vec3::X);
-
-    // Units: leg length ratio.
-    let chain = |ids: [usize; 3]| ids.map(|j| rest[bj(j)]);
-    let bvh_leg = 0.5 * (leg_length(chain(right)) + leg_length(chain(left)));
-    let mut rest_fk = Kinematics::new(character);
-    rest_fk.compute(character, &Pose::rest(character));
-    let char_chain = |ids: [usize; 3]| ids.map(|j| rest_fk.world_from_joint[j].translation);
-    let char_leg = 0.5 * (leg_length(char_chain(right)) + leg_length(char_chain(left)));
-    if bvh_leg.is_nan() || bvh_leg <= 0.0 {
-        return Err(Error::invalid(
-            src,
-            "BVH rest pose",
-            "the BVH legs have zero length",
-        ));
-    }
-    let scale = char_leg / bvh_leg;
+    let (conv, scale) = axes_and_scale(character, &rest, map, opts.up, [right, left])?;
 
     // Rest alignment per mapped joint.
     let children = character.children();
@@ -244,19 +212,7 @@ pub fn retarget(
         })
         .collect();
 
-    // Frame range.
-    let n_bvh = bvh.frames.len();
-    let first = ((opts.start_secs / bvh.frame_time_secs).round().max(0.0) as usize).min(n_bvh - 1);
-    let last = opts.end_secs.map_or(n_bvh - 1, |e| {
-        ((e / bvh.frame_time_secs).round().max(0.0) as usize).min(n_bvh - 1)
-    });
-    if last <= first {
-        return Err(Error::invalid(
-            src,
-            "--start/--end",
-            format!("the excerpt has fewer than 2 frames (frames {first}..={last} of {n_bvh})"),
-        ));
-    }
+    let (first, last) = frame_range(bvh, opts)?;
 
     // Per-frame conversion.
     let mut world = Vec::new();
@@ -303,12 +259,50 @@ pub fn retarget(
         poses.push(pose);
     }
 
-    // Start alignment (heading and x, z) and grounding.
-    if opts.align_start {
+    align_and_ground(character, &mut poses, opts.align_start);
+
+    let clip = resample(bvh, poses, opts)?;
+    let joint_errors = bones
+        .iter()
+        .zip(&bone_err)
+        .map(|(b, e)| JointError {
+            joint: character.joints[b.joint].name.clone(),
+            bvh_joint: bvh.joints[b.bvh].name.clone(),
+            mean_deg: e.iter().sum::<f32>() / e.len().max(1) as f32,
+            max_deg: e.iter().copied().fold(0.0, f32::max),
+        })
+        .collect();
+    let report = RetargetReport::measure(character, &clip, joint_errors, scale, first, last)?;
+    Ok(Retargeted { clip, report })
+}
+
+/// The BVH frames `opts` selects (`--start`/`--end`), first and last inclusive.
+fn frame_range(bvh: &Bvh, opts: &RetargetOptions) -> Result<(usize, usize)> {
+    let src = "retarget";
+    let n_bvh = bvh.frames.len();
+    let first = ((opts.start_secs / bvh.frame_time_secs).round().max(0.0) as usize).min(n_bvh - 1);
+    let last = opts.end_secs.map_or(n_bvh - 1, |e| {
+        ((e / bvh.frame_time_secs).round().max(0.0) as usize).min(n_bvh - 1)
+    });
+    if last <= first {
+        return Err(Error::invalid(
+            src,
+            "--start/--end",
+            format!("the excerpt has fewer than 2 frames (frames {first}..={last} of {n_bvh})"),
+        ));
+    }
+
+    Ok((first, last))
+}
+
+/// With `align_start`, turns and moves the take so that its first frame faces +x at x = z
+/// = 0; then lifts or lowers it so that its lowest foot point over the take is at y = 0.
+fn align_and_ground(character: &Character, poses: &mut [Pose], align_start: bool) {
+    if align_start {
         let heading = heading_rad(poses[0].root_rot);
         let turn = Quat::from_rotation_y(-heading);
         let origin = Vec3::new(poses[0].root_pos_m.x, 0.0, poses[0].root_pos_m.z);
-        for p in &mut poses {
+        for p in poses.iter_mut() {
             p.root_pos_m = turn * (p.root_pos_m - origin);
             p.root_rot = turn * p.root_rot;
         }
@@ -322,11 +316,14 @@ pub fn retarget(
             k.lowest_y(character, feet.iter().copied())
         })
         .fold(f32::INFINITY, f32::min);
-    for p in &mut poses {
+    for p in poses.iter_mut() {
         p.root_pos_m.y -= lowest;
     }
+}
 
-    // Resample.
+/// The converted poses (one per BVH frame) resampled at `opts.fps` into the output clip.
+fn resample(bvh: &Bvh, poses: Vec<Pose>, opts: &RetargetOptions) -> Result<MotionClip> {
+    let src = "retarget";
     let dt_bvh = vec![bvh.frame_time_secs; poses.len()];
     let dense = MotionClip::new(src, LoopMode::Clamp, poses, dt_bvh, 0.0)?;
     let dur = dense.duration_secs();
@@ -341,23 +338,61 @@ pub fn retarget(
     if let Some(d) = dts.last_mut() {
         *d = 0.0;
     }
-    let clip = MotionClip::new(
+    MotionClip::new(
         src,
         opts.loop_mode,
         frames,
         dts,
         crate::clip::DEFAULT_VEL_FILTER_CUTOFF_HZ,
-    )?;
-    let joint_errors = bones
-        .iter()
-        .zip(&bone_err)
-        .map(|(b, e)| JointError {
-            joint: character.joints[b.joint].name.clone(),
-            bvh_joint: bvh.joints[b.bvh].name.clone(),
-            mean_deg: e.iter().sum::<f32>() / e.len().max(1) as f32,
-            max_deg: e.iter().copied().fold(0.0, f32::max),
-        })
-        .collect();
-    let report = RetargetReport::measure(character, &clip, joint_errors, scale, first, last)?;
-    Ok(Retargeted { clip, report })
+    )
+}
+
+/// From the take's rest pose (`rest`, file units): the rotation from its axes to the
+/// character's (up from `up`, left from the right to the left hip, forward = left × up) and
+/// the length scale that gives the take the character's mean leg length (hip-knee-ankle
+/// chains `legs`, right then left).
+fn axes_and_scale(
+    character: &Character,
+    rest: &[Vec3],
+    map: &JointMap,
+    up: UpAxis,
+    legs: [[usize; 3]; 2],
+) -> Result<(Quat, f32)> {
+    let src = "retarget";
+    let [right, left] = legs;
+    let bj = |j: usize| map.bvh_joint(j).unwrap_or(0);
+    let up = match up {
+        UpAxis::Y => Vec3::Y,
+        UpAxis::Z => Vec3::Z,
+    };
+    let left_dir = rest[bj(left[0])] - rest[bj(right[0])];
+    let left_dir = (left_dir - up * left_dir.dot(up))
+        .try_normalize()
+        .ok_or_else(|| {
+            Error::invalid(
+                src,
+                "BVH rest pose",
+                "the left and right hips coincide; cannot tell the facing direction",
+            )
+        })?;
+    let forward = left_dir.cross(up);
+    let conv = rotation_between_frames(up, forward, Vec3::Y, Vec3::X);
+
+    // Units: leg length ratio.
+    let chain = |ids: [usize; 3]| ids.map(|j| rest[bj(j)]);
+    let bvh_leg = 0.5 * (leg_length(chain(right)) + leg_length(chain(left)));
+    let mut rest_fk = Kinematics::new(character);
+    rest_fk.compute(character, &Pose::rest(character));
+    let char_chain = |ids: [usize; 3]| ids.map(|j| rest_fk.world_from_joint[j].translation);
+    let char_leg = 0.5 * (leg_length(char_chain(right)) + leg_length(char_chain(left)));
+    if bvh_leg.is_nan() || bvh_leg <= 0.0 {
+        return Err(Error::invalid(
+            src,
+            "BVH rest pose",
+            "the BVH legs have zero length",
+        ));
+    }
+    let scale = char_leg / bvh_leg;
+
+    Ok((conv, scale))
 }

@@ -1,0 +1,215 @@
+//! [`Agent::update`]: one PPO update on an iteration's samples, in phases: the batch as
+//! tensors (advantages standardised, value targets normalised), `passes` shuffled passes of
+//! minibatch steps (critic, then actor), the KL and clip fraction of the whole batch under
+//! the new policy, and the KL rule's new actor rate.
+
+use tch::{Device, Kind, Tensor};
+
+use super::{Agent, Batch, UpdateStats, bound_penalty, clipped_surrogate};
+
+/// Added to the advantages' std before dividing by it.
+const ADV_STD_EPS: f32 = 1e-5;
+
+/// An iteration's samples as tensors (on the CPU; minibatches are moved to the device).
+struct Samples {
+    n: usize,
+    obs: Tensor,
+    actions: Tensor,
+    logp: Tensor,
+    /// Standardised and clipped advantages.
+    adv: Tensor,
+    /// Normalised value targets.
+    targets: Tensor,
+    /// 1 for an explored (sampled) action, 0 for a mean action: the policy loss's weights.
+    explored: Tensor,
+    /// The action bounds (normalised units) on the device, for the bound loss.
+    bound_low: Tensor,
+    /// See `bound_low`.
+    bound_high: Tensor,
+}
+
+/// One minibatch step's losses.
+#[derive(Default)]
+struct LossSums {
+    actor: f64,
+    critic: f64,
+    bound: f64,
+    steps: usize,
+}
+
+/// Advantages standardised over the explored samples (`explored` holds 1 or 0), then
+/// clipped to ± `clip`.
+fn standardised_advantages(adv: &[f32], explored: &[f32], clip: f32) -> Vec<f32> {
+    let m = explored.iter().sum::<f32>().max(1.0);
+    let mean = adv.iter().zip(explored).map(|(x, e)| x * e).sum::<f32>() / m;
+    let var = adv
+        .iter()
+        .zip(explored)
+        .map(|(x, e)| e * (x - mean).powi(2))
+        .sum::<f32>()
+        / m;
+    adv.iter()
+        .map(|x| ((x - mean) / (var.sqrt() + ADV_STD_EPS)).clamp(-clip, clip))
+        .collect()
+}
+
+impl Agent {
+    /// One PPO update over `batch`; `shuffle(n)` returns a permutation of 0..n (the caller's
+    /// seeded generator, so the update is reproducible).
+    pub fn update(
+        &mut self,
+        batch: &Batch,
+        mut shuffle: impl FnMut(usize) -> Vec<usize>,
+    ) -> UpdateStats {
+        let mut stats = UpdateStats {
+            actor_lr: self.actor_lr,
+            ..UpdateStats::default()
+        };
+        if batch.is_empty() {
+            return stats;
+        }
+        let samples = self.samples(batch);
+        let n = samples.n;
+        let mb = self.cfg.minibatch.min(n);
+        let mut sums = LossSums::default();
+        let mut dropped = 0usize;
+        for _ in 0..self.cfg.passes {
+            let perm = shuffle(n);
+            for chunk in perm.chunks(mb) {
+                if (chunk.len() as f64) < self.cfg.min_minibatch_fraction * mb as f64
+                    && sums.steps > 0
+                {
+                    dropped += chunk.len();
+                    continue;
+                }
+                self.minibatch_step(&samples, chunk, &mut sums);
+            }
+        }
+        let (kl, clip_fraction) = self.kl_and_clip_fraction(&samples);
+        let steps = sums.steps.max(1) as f64;
+        stats.actor_loss = sums.actor / steps;
+        stats.critic_loss = sums.critic / steps;
+        stats.bound_loss = sums.bound / steps;
+        stats.approx_kl = kl;
+        stats.clip_fraction = clip_fraction;
+        stats.steps = sums.steps;
+        stats.dropped_samples = dropped;
+        self.adapt_actor_lr(kl);
+        stats
+    }
+
+    /// The batch as tensors, advantages standardised and value targets normalised.
+    fn samples(&self, batch: &Batch) -> Samples {
+        let n = batch.len();
+        let d = self.spaces.obs_dim as i64;
+        let a = self.spaces.act_dim as i64;
+        let explored: Vec<f32> = batch
+            .explored
+            .iter()
+            .map(|e| f32::from(u8::from(*e)))
+            .collect();
+        let adv = standardised_advantages(&batch.adv, &explored, self.cfg.adv_clip as f32);
+        let vmax = (1.0 / (1.0 - self.cfg.gamma)) as f32;
+        let targets: Vec<f32> = batch
+            .returns
+            .iter()
+            .map(|r| (r.clamp(0.0, vmax) - self.value_offset as f32) / self.value_scale as f32)
+            .collect();
+        Samples {
+            n,
+            obs: Tensor::from_slice(&batch.obs).view([n as i64, d]),
+            actions: Tensor::from_slice(&batch.actions).view([n as i64, a]),
+            logp: Tensor::from_slice(&batch.logp),
+            adv: Tensor::from_slice(&adv),
+            targets: Tensor::from_slice(&targets),
+            explored: Tensor::from_slice(&explored),
+            bound_low: Tensor::from_slice(&self.spaces.bound_low).to_device(self.device),
+            bound_high: Tensor::from_slice(&self.spaces.bound_high).to_device(self.device),
+        }
+    }
+
+    /// One optimiser step of the critic, then of the actor, on the samples `chunk`.
+    fn minibatch_step(&mut self, s: &Samples, chunk: &[usize], sums: &mut LossSums) {
+        let idx = Tensor::from_slice(&chunk.iter().map(|&i| i as i64).collect::<Vec<_>>());
+        let dev = |t: &Tensor| t.index_select(0, &idx).to_device(self.device);
+        let x = (dev(&s.obs) - &self.obs_mean) / &self.obs_std;
+        // Critic.
+        let v = self.critic.forward(&x).flatten(0, -1);
+        let critic_loss = (v - dev(&s.targets)).square().mean(Kind::Float) * 0.5;
+        self.critic_opt.zero_grad();
+        critic_loss.backward();
+        self.critic_opt.clip_grad_norm(self.cfg.grad_clip_norm);
+        self.critic_opt.step(self.cfg.critic_lr);
+        // Actor.
+        let mean = self.actor.forward(&x);
+        let logp = self.log_prob(&mean, &dev(&s.actions));
+        let ratio = (logp - dev(&s.logp)).exp();
+        let w = dev(&s.explored);
+        let surr = clipped_surrogate(&ratio, &dev(&s.adv), self.cfg.clip);
+        let wsum = w.sum(Kind::Float).clamp_min(1.0);
+        let actor_loss = -(surr * &w).sum(Kind::Float) / &wsum;
+        let bound = bound_penalty(&mean, &s.bound_low, &s.bound_high).mean(Kind::Float);
+        let loss = &actor_loss + &bound * self.cfg.action_bound_weight;
+        self.actor_opt.zero_grad();
+        loss.backward();
+        self.actor_opt.clip_grad_norm(self.cfg.grad_clip_norm);
+        self.actor_opt.step(self.actor_lr);
+        sums.actor += f64::try_from(&actor_loss).unwrap_or(0.0);
+        sums.critic += f64::try_from(&critic_loss).unwrap_or(0.0);
+        sums.bound += f64::try_from(&bound).unwrap_or(0.0);
+        sums.steps += 1;
+    }
+
+    /// The approximate KL (old log-probability minus new, averaged) and the fraction of
+    /// ratios outside the clip range, over the explored samples under the new policy.
+    fn kl_and_clip_fraction(&self, s: &Samples) -> (f64, f64) {
+        tch::no_grad(|| {
+            let x = (s.obs.to_device(self.device) - &self.obs_mean) / &self.obs_std;
+            let mean = self.actor.forward(&x);
+            let logp = self
+                .log_prob(&mean, &s.actions.to_device(self.device))
+                .to_device(Device::Cpu);
+            let diff = &s.logp - &logp;
+            let w = &s.explored;
+            let wsum = w.sum(Kind::Float).clamp_min(1.0);
+            let kl = f64::try_from((&diff * w).sum(Kind::Float) / &wsum).unwrap_or(0.0);
+            let ratio = (-diff).exp();
+            let clipped = (ratio - 1.0).abs().gt(self.cfg.clip).to_kind(Kind::Float);
+            let cf = f64::try_from((clipped * w).sum(Kind::Float) / wsum).unwrap_or(0.0);
+            (kl, cf)
+        })
+    }
+
+    /// The KL rule (with `kl_target` > 0): the actor rate is divided by `kl_lr_factor` after
+    /// an update whose KL is above twice the target, multiplied by it below half, and kept
+    /// in `actor_lr_range`.
+    fn adapt_actor_lr(&mut self, kl: f64) {
+        if self.cfg.kl_target <= 0.0 {
+            return;
+        }
+        if kl > 2.0 * self.cfg.kl_target {
+            self.actor_lr /= self.cfg.kl_lr_factor;
+        } else if kl < 0.5 * self.cfg.kl_target {
+            self.actor_lr *= self.cfg.kl_lr_factor;
+        }
+        let [lo, hi] = self.cfg.actor_lr_range;
+        self.actor_lr = self.actor_lr.clamp(lo, hi);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::standardised_advantages;
+
+    #[test]
+    fn advantages_are_standardised_over_explored_samples_only() {
+        // By hand: explored advantages 1 and 3 have mean 2 and (population) std 1; the
+        // unexplored 100 is standardised with them but does not move them: (100 − 2)/1 = 98,
+        // clipped to 4.
+        let out = standardised_advantages(&[1.0, 3.0, 100.0], &[1.0, 1.0, 0.0], 4.0);
+        let want = [-1.0 / (1.0 + 1e-5), 1.0 / (1.0 + 1e-5), 4.0];
+        for (o, w) in out.iter().zip(want) {
+            assert!((o - w).abs() < 1e-6, "{out:?}");
+        }
+    }
+}
