@@ -31,6 +31,12 @@ const MARKER_RADIUS_PX: i32 = 3;
 /// Series with more points than this (one per iteration) are drawn as a line only.
 const MAX_MARKED_POINTS: usize = 200;
 
+/// A plotters error (generic over the backend, so not an `std::error::Error` anyhow can
+/// wrap with `?`) as an error of `trainer plot`.
+fn drawing(e: impl std::fmt::Display) -> anyhow::Error {
+    anyhow::anyhow!("plot: {e}")
+}
+
 /// One of the four panels.
 struct Panel<'a> {
     title: &'a str,
@@ -71,7 +77,7 @@ where
         .x_label_area_size(44)
         .y_label_area_size(60)
         .build_cartesian_2d(0.0..x_max, 0.0..y_max)
-        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        .map_err(drawing)?;
     chart
         .configure_mesh()
         .x_desc(p.x_label)
@@ -80,13 +86,13 @@ where
         .axis_desc_style((FONT, 17))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
-        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        .map_err(drawing)?;
     chart
         .draw_series(LineSeries::new(
             p.points.iter().copied(),
             CURVE.stroke_width(2),
         ))
-        .map_err(|e| anyhow::anyhow!("plot: {e}"))?
+        .map_err(drawing)?
         .label(p.legend)
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], CURVE.stroke_width(2)));
     if p.points.len() <= MAX_MARKED_POINTS {
@@ -96,7 +102,7 @@ where
                     .iter()
                     .map(|&q| Circle::new(q, MARKER_RADIUS_PX, CURVE.filled())),
             )
-            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+            .map_err(drawing)?;
     }
     chart
         .configure_series_labels()
@@ -105,7 +111,7 @@ where
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
-        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        .map_err(drawing)?;
     Ok(())
 }
 
@@ -117,11 +123,10 @@ fn render(c: &Curves, run_name: &str) -> Result<Vec<u8>> {
     let mut px = vec![255u8; (WIDTH_PX * HEIGHT_PX * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut px, (WIDTH_PX, HEIGHT_PX)).into_drawing_area();
-        root.fill(&WHITE)
-            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        root.fill(&WHITE).map_err(drawing)?;
         let root = root
             .titled(&format!("learning curve: {run_name}"), (FONT, 26))
-            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+            .map_err(drawing)?;
         let areas = root.split_evenly((2, 2));
         let nr = "normalized test return (1 = max)";
         let len = "mean training episode (s)";
@@ -162,7 +167,7 @@ fn render(c: &Curves, run_name: &str) -> Result<Vec<u8>> {
         for (area, panel) in areas.iter().zip(&panels) {
             draw_panel(area, panel)?;
         }
-        root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        root.present().map_err(drawing)?;
     }
     Ok(px)
 }

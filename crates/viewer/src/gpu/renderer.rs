@@ -116,55 +116,41 @@ impl ScenePipelines {
                 attributes: &instance_attrs,
             }),
         ];
-        let pipeline = |label: &str,
-                        vs: &str,
-                        fs: &str,
-                        buffers: &[Option<wgpu::VertexBufferLayout<'_>>],
-                        blend: Option<wgpu::BlendState>,
-                        depth_write: bool,
-                        cull: Option<wgpu::Face>| {
-            scene_pipeline(
-                device,
-                &layout,
-                &shader,
-                &PipelineSpec {
-                    label,
-                    vs,
-                    fs,
-                    buffers,
-                    blend,
-                    depth_write,
-                    cull,
-                    samples,
-                },
-            )
+        // The characters' meshes: opaque, and translucent (the ghost) on the same shader.
+        let opaque_spec = PipelineSpec {
+            label: "scene opaque",
+            vs: "vs_mesh",
+            fs: "fs_mesh",
+            buffers: &buffers,
+            blend: None,
+            depth_write: true,
+            cull: Some(wgpu::Face::Back),
+            samples,
         };
-        let opaque = pipeline(
-            "scene opaque",
-            "vs_mesh",
-            "fs_mesh",
-            &buffers,
-            None,
-            true,
-            Some(wgpu::Face::Back),
+        let opaque = scene_pipeline(device, &layout, &shader, &opaque_spec);
+        let translucent = scene_pipeline(
+            device,
+            &layout,
+            &shader,
+            &PipelineSpec {
+                label: "scene translucent",
+                blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+                depth_write: false,
+                ..opaque_spec
+            },
         );
-        let translucent = pipeline(
-            "scene translucent",
-            "vs_mesh",
-            "fs_mesh",
-            &buffers,
-            Some(wgpu::BlendState::ALPHA_BLENDING),
-            false,
-            Some(wgpu::Face::Back),
-        );
-        let ground = pipeline(
-            "scene ground",
-            "vs_ground",
-            "fs_ground",
-            &[],
-            None,
-            true,
-            None,
+        let ground = scene_pipeline(
+            device,
+            &layout,
+            &shader,
+            &PipelineSpec {
+                label: "scene ground",
+                vs: "vs_ground",
+                fs: "fs_ground",
+                buffers: &[],
+                cull: None,
+                ..opaque_spec
+            },
         );
         Self {
             opaque,
@@ -187,6 +173,7 @@ impl ScenePipelines {
 }
 
 /// What differs between the scene's pipelines.
+#[derive(Clone, Copy)]
 struct PipelineSpec<'a> {
     label: &'a str,
     /// Vertex and fragment entry points in scene.wgsl.
