@@ -4,8 +4,11 @@
 #   2. scripts/setup-torch.sh: PyTorch 2.13.0 in .venv for tch (no-op when present)
 #   3. scripts/setup-viewer.sh: Mesa's software Vulkan driver and Xvfb for the viewer's render
 #      tests (apt-get; no-op when present)
-#   4. cargo test --workspace --locked, then one summary line "N passed, N failed, N skipped"
-#      and the reason for each skip
+#   4. scripts/setup-mpi.sh: OpenMPI and libclang for the trainer's `mpi` feature, whose
+#      multi-rank tests (crates/trainer/tests/mpi.rs) run `mpirun -n 2` (apt-get; no-op when
+#      present)
+#   5. cargo test --workspace --features trainer/mpi --locked, then one summary line
+#      "N passed, N failed, N skipped" and the reason for each skip
 # Tests that need the shared data set (beside this checkout) print "SKIP <test>: <why>" and pass
 # when it is absent; the summary counts them (a test that skips only a part counts too).
 # Extra arguments go to cargo test (e.g. `scripts/test.sh -p motion`).
@@ -14,9 +17,10 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 scripts/setup-data.sh
 scripts/setup-torch.sh
 scripts/setup-viewer.sh
+scripts/setup-mpi.sh
 # wgpu's Vulkan probe complains on stderr without it (harmless).
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}
-if [ "$#" -eq 0 ]; then set -- --workspace; fi
+if [ "$#" -eq 0 ]; then set -- --workspace --features trainer/mpi; fi
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
 status=0

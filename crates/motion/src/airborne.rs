@@ -87,6 +87,18 @@ impl FlightMeter {
         self.peak_root_m = self.peak_root_m.max(root_height_m);
     }
 
+    /// Samples so far and how many of them were airborne.
+    pub fn counts(&self) -> (u64, u64) {
+        (self.samples, self.airborne)
+    }
+
+    /// Adds the counts of another meter ([`FlightMeter::counts`]), for a measurement made
+    /// in parts; the peak is not carried.
+    pub fn add_counts(&mut self, samples: u64, airborne: u64) {
+        self.samples += samples;
+        self.airborne += airborne;
+    }
+
     /// The statistics, with cycles of `cycle_secs`; all zero before the first sample.
     pub fn flight(&self, cycle_secs: f64) -> Flight {
         if self.samples == 0 {

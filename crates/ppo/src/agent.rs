@@ -17,6 +17,7 @@ use crate::normalizer::RunningNorm;
 use crate::optim::Optim;
 
 mod state;
+mod sync;
 mod update;
 
 /// Sizes and fixed normalisation of the environment the agent is built for.
@@ -68,24 +69,30 @@ impl Batch {
         self.logp.is_empty()
     }
 
-    /// Explained variance of the values against the returns, `1 − Var(R − V) / Var(R)`.
-    pub fn explained_variance(&self) -> f64 {
-        let n = self.returns.len();
-        if n < 2 {
+    /// Explained variance of the values against the returns over every rank's batch,
+    /// `1 − Var(R − V) / Var(R)` (0 for fewer than 2 samples or constant returns).
+    pub fn explained_variance(&self, comm: &dyn crate::Collective) -> f64 {
+        let mut s = [0.0f64; 5];
+        for (r, v) in self.returns.iter().zip(&self.values) {
+            let (r, d) = (f64::from(*r), f64::from(*r) - f64::from(*v));
+            s[0] += 1.0;
+            s[1] += r;
+            s[2] += r * r;
+            s[3] += d;
+            s[4] += d * d;
+        }
+        comm.sum_f64(&mut s);
+        let n = s[0];
+        if n < 2.0 {
             return 0.0;
         }
-        let r: Vec<f64> = self.returns.iter().map(|x| f64::from(*x)).collect();
-        let d: Vec<f64> = r
-            .iter()
-            .zip(&self.values)
-            .map(|(r, v)| r - f64::from(*v))
-            .collect();
-        let var = |x: &[f64]| {
-            let m = x.iter().sum::<f64>() / x.len() as f64;
-            x.iter().map(|y| (y - m).powi(2)).sum::<f64>() / x.len() as f64
-        };
-        let vr = var(&r);
-        if vr <= 1e-12 { 0.0 } else { 1.0 - var(&d) / vr }
+        let var = |sum: f64, sum_sq: f64| (sum_sq / n - (sum / n).powi(2)).max(0.0);
+        let vr = var(s[1], s[2]);
+        if vr <= 1e-12 {
+            0.0
+        } else {
+            1.0 - var(s[3], s[4]) / vr
+        }
     }
 }
 

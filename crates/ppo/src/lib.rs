@@ -7,6 +7,7 @@
 //! draw. Checkpoints it exports are `policy::Checkpoint`s that run without libtorch.
 
 pub mod agent;
+pub mod collective;
 pub mod config;
 pub mod error;
 pub mod gae;
@@ -15,6 +16,7 @@ pub mod optim;
 pub mod rollout;
 
 pub use agent::{Agent, Batch, Spaces, UpdateStats};
+pub use collective::{Collective, Fnv1a, Single};
 pub use config::{DeviceKind, OptimizerKind, PpoConfig, Preset, Resolved};
 pub use error::{Error, Result};
 pub use gae::StepEnd;

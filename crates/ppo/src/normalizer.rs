@@ -4,6 +4,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::collective::Collective;
+
 /// Per-dimension running statistics.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunningNorm {
@@ -50,15 +52,44 @@ impl RunningNorm {
         if self.frozen() || rows == 0 {
             return;
         }
+        let sums = self.sums_of(obs, rows);
+        self.add_sums(&sums);
+    }
+
+    /// `[rows, Σx per dimension, Σx² per dimension]` of `rows` observations.
+    fn sums_of(&self, obs: &[f32], rows: usize) -> Vec<f64> {
         let d = self.sum.len();
+        let mut sums = vec![0.0f64; 1 + 2 * d];
         for r in obs.chunks_exact(d).take(rows) {
             for (j, x) in r.iter().enumerate() {
                 let x = f64::from(*x);
-                self.sum[j] += x;
-                self.sum_sq[j] += x * x;
+                sums[1 + j] += x;
+                sums[1 + d + j] += x * x;
             }
+            sums[0] += 1.0;
         }
-        self.count += rows as f64;
+        sums
+    }
+
+    /// Adds sums made by [`RunningNorm::sums_of`] (of one rank, or summed over ranks).
+    fn add_sums(&mut self, sums: &[f64]) {
+        let d = self.sum.len();
+        self.count += sums[0];
+        for j in 0..d {
+            self.sum[j] += sums[1 + j];
+            self.sum_sq[j] += sums[1 + d + j];
+        }
+    }
+
+    /// Adds every rank's `rows` observations (their sums reduced over ranks), unless
+    /// frozen; the same as [`RunningNorm::update`] for one rank.
+    pub fn update_all(&mut self, obs: &[f32], rows: usize, comm: &dyn Collective) {
+        if self.frozen() {
+            return;
+        }
+        let mut sums = self.sums_of(obs, rows);
+        comm.sum_f64(&mut sums);
+        self.add_sums(&sums);
     }
 
     /// Current mean and std per dimension (mean 0, std 1 before any sample).

@@ -3,6 +3,7 @@
 
 use tch::Tensor;
 
+use crate::collective::Collective;
 use crate::config::OptimizerKind;
 
 /// An optimiser over a fixed list of parameters.
@@ -51,6 +52,45 @@ impl Optim {
         for p in &mut self.params {
             p.zero_grad();
         }
+    }
+
+    /// Sums the gradients over ranks (one all-reduce of all of them in one buffer); a no-op
+    /// for one rank. Every parameter must have a gradient (a loss over no local samples
+    /// still gives zero gradients).
+    pub fn all_reduce_grads(&mut self, comm: &dyn Collective) {
+        if comm.size() <= 1 {
+            return;
+        }
+        let grads: Vec<Tensor> = self.params.iter().map(Tensor::grad).collect();
+        let sizes: Vec<usize> = grads
+            .iter()
+            .map(|g| if g.defined() { g.numel() } else { 0 })
+            .collect();
+        let mut flat = vec![0.0f32; sizes.iter().sum()];
+        let mut at = 0;
+        for (g, &k) in grads.iter().zip(&sizes) {
+            if k > 0 {
+                g.to_device(tch::Device::Cpu)
+                    .to_kind(tch::Kind::Float)
+                    .flatten(0, -1)
+                    .copy_data(&mut flat[at..at + k], k);
+            }
+            at += k;
+        }
+        comm.sum_f32(&mut flat);
+        let mut at = 0;
+        tch::no_grad(|| {
+            for (g, &k) in grads.iter().zip(&sizes) {
+                if k > 0 {
+                    let summed = Tensor::from_slice(&flat[at..at + k])
+                        .view(g.size().as_slice())
+                        .to_device(g.device());
+                    let mut g = g.shallow_clone();
+                    g.copy_(&summed);
+                }
+                at += k;
+            }
+        });
     }
 
     /// Scales the gradients down to global norm `max_norm` (0: no clipping); returns the norm

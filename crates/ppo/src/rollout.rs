@@ -1,7 +1,14 @@
 //! Rollouts: `T` control steps of `N` environments gathered into preallocated buffers, with
 //! the policy forward batched across the environments, then turned into a PPO [`Batch`].
+//!
+//! Environment `i` of a rollout is environment `first_env + i` of the whole run (several
+//! ranks each hold a slice of the run's environments): its exploration noise comes from its
+//! own random stream, seeded from the iteration's seed and that global index, and the batch
+//! lists samples environment by environment. So the ranks' batches, put one after another,
+//! are the batch one process with all the environments collects.
 
-use rand::Rng;
+use rand::{Rng, SeedableRng as _};
+use rand_pcg::Pcg64Mcg;
 
 use crate::agent::{Agent, Batch};
 use crate::gae::{self, StepEnd};
@@ -38,6 +45,7 @@ pub struct Episode {
 pub struct Rollout {
     steps: usize,
     envs: usize,
+    first_env: usize,
     obs_dim: usize,
     act_dim: usize,
     obs: Vec<f32>,
@@ -84,6 +92,11 @@ pub fn permutation(n: usize, rng: &mut impl Rng) -> Vec<usize> {
     v
 }
 
+/// The seed of global environment `env`'s exploration stream in an iteration seeded `seed`.
+pub fn noise_seed(seed: u64, env: usize) -> u64 {
+    (seed ^ 0x5851_F42D_4C95_7F2D).wrapping_add((env as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+}
+
 fn standard_normal(rng: &mut impl Rng) -> f32 {
     // Box–Muller.
     let u1: f64 = rng.random_range(f64::EPSILON..1.0);
@@ -98,6 +111,7 @@ impl Rollout {
         Self {
             steps,
             envs,
+            first_env: 0,
             obs_dim,
             act_dim,
             obs: vec![0.0; n * obs_dim],
@@ -120,6 +134,13 @@ impl Rollout {
             inference_secs: 0.0,
             env_secs: 0.0,
         }
+    }
+
+    /// These are environments `first_env..first_env + envs` of the run (default 0).
+    #[must_use]
+    pub fn with_first_env(mut self, first_env: usize) -> Self {
+        self.first_env = first_env;
+        self
     }
 
     /// Forgets the episodes in progress (their return and length so far), for when the
@@ -146,17 +167,21 @@ impl Rollout {
     }
 
     /// Runs the policy in `env` for `steps` control steps. With probability
-    /// `exploration_rate` a step samples the Gaussian, otherwise it takes the mean. Fails
-    /// only when libtorch cannot hand over the policy's std.
+    /// `exploration_rate` a step samples the Gaussian, otherwise it takes the mean; each
+    /// environment draws from its own stream ([`noise_seed`] of `seed` and its global
+    /// index). Fails only when libtorch cannot hand over the policy's std.
     pub fn collect(
         &mut self,
         agent: &Agent,
         env: &mut impl Env,
         exploration_rate: f64,
-        rng: &mut impl Rng,
+        seed: u64,
     ) -> crate::Result<()> {
         let (n, d, a) = (self.envs, self.obs_dim, self.act_dim);
         let std = agent.std()?;
+        let mut rngs: Vec<Pcg64Mcg> = (0..n)
+            .map(|i| Pcg64Mcg::seed_from_u64(noise_seed(seed, self.first_env + i)))
+            .collect();
         self.episodes.clear();
         self.inference_secs = 0.0;
         self.env_secs = 0.0;
@@ -174,13 +199,13 @@ impl Rollout {
                 &mut self.value_now,
             );
             self.inference_secs += t0.elapsed().as_secs_f64();
-            for i in 0..n {
+            for (i, rng) in rngs.iter_mut().enumerate() {
                 let explore = rng.random_range(0.0..1.0) < exploration_rate;
                 let m = &self.mean[i * a..(i + 1) * a];
                 let out = &mut self.act_now[i * a..(i + 1) * a];
                 for k in 0..a {
                     out[k] = if explore {
-                        m[k] + std[k] * standard_normal(rng)
+                        m[k] + std[k] * standard_normal(&mut *rng)
                     } else {
                         m[k]
                     };
@@ -233,7 +258,7 @@ impl Rollout {
     }
 
     /// GAE over the rollout and the PPO batch of its valid samples (those of discarded
-    /// episodes are dropped).
+    /// episodes are dropped), environment by environment, in time order within each.
     pub fn to_batch(&self, gamma: f64, lambda: f64) -> Batch {
         let len = self.len();
         let mut adv = vec![0.0; len];
@@ -268,7 +293,8 @@ impl Rollout {
         }
         let (d, a) = (self.obs_dim, self.act_dim);
         let mut b = Batch::default();
-        for k in (0..len).filter(|&k| keep[k]) {
+        let env_major = (0..n).flat_map(|i| (0..self.steps).map(move |t| t * n + i));
+        for k in env_major.filter(|&k| keep[k]) {
             b.obs.extend_from_slice(&self.obs[k * d..(k + 1) * d]);
             b.actions
                 .extend_from_slice(&self.actions[k * a..(k + 1) * a]);

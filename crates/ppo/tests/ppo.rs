@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use ppo::agent::{bound_penalty, clipped_surrogate};
 use ppo::rollout::gaussian_log_prob;
-use ppo::{Agent, DeviceKind, Env, PpoConfig, Preset, Resolved, Rollout, Spaces, StepEnd};
+use ppo::{Agent, DeviceKind, Env, PpoConfig, Preset, Resolved, Rollout, Single, Spaces, StepEnd};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use tch::Tensor;
@@ -159,14 +159,17 @@ fn learns_the_toy_task_to_its_known_return() {
     let mut agent = Agent::new(cfg.clone(), toy_spaces()).unwrap();
     let mut env = Toy::new(32, 1);
     let mut rollout = Rollout::new(cfg.steps_per_env, 32, 2, 1);
-    let mut rng = Pcg64Mcg::seed_from_u64(2);
     let before = test_reward(&agent);
-    for _ in 0..60 {
-        rollout.collect(&agent, &mut env, 1.0, &mut rng).unwrap();
+    for it in 0..60u64 {
+        rollout.collect(&agent, &mut env, 1.0, 2 + it).unwrap();
         let batch = rollout.to_batch(cfg.gamma, cfg.lambda);
         agent.norm.update(&batch.obs, batch.len());
         let mut shuffle_rng = Pcg64Mcg::seed_from_u64(3);
-        agent.update(&batch, |n| ppo::rollout::permutation(n, &mut shuffle_rng));
+        agent.update(
+            &batch,
+            |n| ppo::rollout::permutation(n, &mut shuffle_rng),
+            &Single,
+        );
         agent.refresh_norm();
     }
     let after = test_reward(&agent);
@@ -230,17 +233,16 @@ fn saved_state_resumes_exactly() {
     let mut a = Agent::new(cfg.clone(), toy_spaces()).unwrap();
     let mut env = Toy::new(16, 7);
     let mut rollout = Rollout::new(cfg.steps_per_env, 16, 2, 1);
-    let mut rng = Pcg64Mcg::seed_from_u64(8);
-    let step = |agent: &mut Agent, env: &mut Toy, rollout: &mut Rollout, rng: &mut Pcg64Mcg| {
-        rollout.collect(agent, env, 1.0, rng).unwrap();
+    let step = |agent: &mut Agent, env: &mut Toy, rollout: &mut Rollout, seed: u64| {
+        rollout.collect(agent, env, 1.0, seed).unwrap();
         let batch = rollout.to_batch(0.95, 0.95);
         agent.norm.update(&batch.obs, batch.len());
         let mut srng = Pcg64Mcg::seed_from_u64(9);
-        let s = agent.update(&batch, |n| ppo::rollout::permutation(n, &mut srng));
+        let s = agent.update(&batch, |n| ppo::rollout::permutation(n, &mut srng), &Single);
         agent.refresh_norm();
         s
     };
-    step(&mut a, &mut env, &mut rollout, &mut rng);
+    step(&mut a, &mut env, &mut rollout, 8);
     let dir = std::env::temp_dir().join(format!("ppo-state-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("state.pt");
@@ -251,9 +253,8 @@ fn saved_state_resumes_exactly() {
     assert_eq!(extra.as_deref(), Some(&b"{\"iteration\": 7}"[..]));
     // Continue both from identical environments and generators: identical updates.
     let (mut env_a, mut env_b) = (Toy::new(16, 10), Toy::new(16, 10));
-    let (mut ra, mut rb) = (Pcg64Mcg::seed_from_u64(11), Pcg64Mcg::seed_from_u64(11));
-    let sa = step(&mut a, &mut env_a, &mut rollout, &mut ra);
-    let sb = step(&mut b, &mut env_b, &mut rollout, &mut rb);
+    let sa = step(&mut a, &mut env_a, &mut rollout, 11);
+    let sb = step(&mut b, &mut env_b, &mut rollout, 11);
     assert_eq!(sa, sb);
     let obs = [0.3f32, 0.1];
     let (mut ma, mut va, mut mb, mut vb) = ([0.0], [0.0], [0.0], [0.0]);

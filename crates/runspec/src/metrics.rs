@@ -110,6 +110,16 @@ pub struct MetricsRow {
     /// Wall seconds of the test phase (0 when there was none).
     #[serde(default, deserialize_with = "nan_if_null")]
     pub secs_test: f64,
+    /// Ranks the iteration ran on (1: one process; 0 in rows of runs before MPI).
+    #[serde(default)]
+    pub ranks: u64,
+    /// Wall seconds rank 0 spent in collectives (all-reduce, broadcast, gather) this
+    /// iteration; 0 for one process.
+    #[serde(default, deserialize_with = "nan_if_null")]
+    pub secs_allreduce: f64,
+    /// Bytes rank 0 handed to collectives this iteration (the payload; 0 for one process).
+    #[serde(default)]
+    pub allreduce_bytes: u64,
 }
 
 impl MetricsRow {

@@ -1,6 +1,9 @@
 //! [`VecEnv`]: N environments stepped side by side in rayon threads, with flat preallocated
 //! buffers. Environment `i` owns its world and its random stream (seeded from the base seed
-//! and `i`), so the results do not depend on the number of threads.
+//! and `i`), so the results do not depend on the number of threads. A `VecEnv` may hold a
+//! slice `first..first + N` of a run's environments (one rank's share): environment
+//! `first + i` is seeded by its index in the run, so the ranks' slices together are the
+//! environments one process would hold.
 //!
 //! An environment whose episode ends is reset within the same step: `obs` then holds the new
 //! episode's first observation and `final_obs` the observation the episode ended on (needed
@@ -22,6 +25,8 @@ pub fn env_seed(seed: u64, index: usize) -> u64 {
 /// N imitation environments.
 pub struct VecEnv {
     envs: Vec<ImitationEnv>,
+    /// The run's index of environment 0 here.
+    first: usize,
     obs_dim: usize,
     act_dim: usize,
     obs: Vec<f32>,
@@ -32,13 +37,25 @@ pub struct VecEnv {
 impl VecEnv {
     /// `num_envs` environments of `model`, seeded from `seed`, each reset once.
     pub fn new(model: Arc<EnvModel>, num_envs: usize, seed: u64) -> Result<Self> {
+        Self::new_slice(model, 0, num_envs, seed)
+    }
+
+    /// Environments `first..first + num_envs` of a run of `model` seeded from `seed`
+    /// (environment `first + i` gets `env_seed(seed, first + i)`), each reset once.
+    pub fn new_slice(
+        model: Arc<EnvModel>,
+        first: usize,
+        num_envs: usize,
+        seed: u64,
+    ) -> Result<Self> {
         let obs_dim = model.obs_dim();
         let act_dim = model.act_dim();
-        let envs = (0..num_envs)
+        let envs = (first..first + num_envs)
             .map(|i| ImitationEnv::new(Arc::clone(&model), env_seed(seed, i)))
             .collect::<Result<Vec<_>>>()?;
         let mut v = Self {
             envs,
+            first,
             obs_dim,
             act_dim,
             obs: vec![0.0; num_envs * obs_dim],
@@ -49,13 +66,14 @@ impl VecEnv {
         Ok(v)
     }
 
-    /// Starts over as [`VecEnv::new`] with `seed` would, without rebuilding the worlds:
-    /// environment `i` gets the random stream `env_seed(seed, i)` and a new episode. The
+    /// Starts over as [`VecEnv::new_slice`] with `seed` would, without rebuilding the
+    /// worlds: environment `first + i` gets the random stream `env_seed(seed, first + i)`
+    /// and a new episode. The
     /// episodes in progress are dropped. The trainer does this at every state save, so that
     /// a run resumed from that save continues exactly as the uninterrupted run does.
     pub fn restart(&mut self, seed: u64) {
         for (i, env) in self.envs.iter_mut().enumerate() {
-            env.reseed(env_seed(seed, i));
+            env.reseed(env_seed(seed, self.first + i));
         }
         self.final_obs.fill(0.0);
         self.infos.fill(StepInfo::default());

@@ -66,9 +66,14 @@ pub struct SimEnvs {
 }
 
 impl SimEnvs {
-    /// `num_envs` environments of `model` seeded from `seed`.
-    pub fn new(model: Arc<EnvModel>, num_envs: usize, seed: u64) -> sim::Result<Self> {
-        let venv = VecEnv::new(model.clone(), num_envs, seed)?;
+    /// Environments `first..first + num_envs` of a run of `model` seeded from `seed`.
+    pub fn new(
+        model: Arc<EnvModel>,
+        first: usize,
+        num_envs: usize,
+        seed: u64,
+    ) -> sim::Result<Self> {
+        let venv = VecEnv::new_slice(model.clone(), first, num_envs, seed)?;
         Ok(Self {
             phys: vec![0.0; num_envs * model.act_dim()],
             venv,
@@ -80,6 +85,37 @@ impl SimEnvs {
     /// The statistics gathered since the last call.
     pub fn take_stats(&mut self) -> StepStats {
         std::mem::take(&mut self.stats)
+    }
+}
+
+impl StepStats {
+    /// The statistics as numbers, for summing over ranks.
+    pub fn to_sums(self) -> [f64; 10] {
+        let [a, b, c, d, e] = self.terms;
+        [
+            a,
+            b,
+            c,
+            d,
+            e,
+            self.steps as f64,
+            self.falls as f64,
+            self.time_limits as f64,
+            self.successes as f64,
+            self.invalid as f64,
+        ]
+    }
+
+    /// The inverse of [`StepStats::to_sums`].
+    pub fn from_sums(s: [f64; 10]) -> Self {
+        Self {
+            terms: [s[0], s[1], s[2], s[3], s[4]],
+            steps: s[5] as u64,
+            falls: s[6] as u64,
+            time_limits: s[7] as u64,
+            successes: s[8] as u64,
+            invalid: s[9] as u64,
+        }
     }
 }
 

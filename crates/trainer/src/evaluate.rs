@@ -73,16 +73,26 @@ pub fn evaluate(
     seed: u64,
     act: &mut ActFn<'_>,
 ) -> anyhow::Result<EvalReport> {
+    evaluate_part(model, 0..episodes, seed, act)?.report(model)
+}
+
+/// The episodes `range` of a test of `seed` (episode `i` starts from the stream
+/// `env_seed(seed, i)` whichever part runs it), as sums that add up over parts: several
+/// ranks each run a part, sum them ([`EvalSums::to_vec`]) and report the whole test.
+pub fn evaluate_part(
+    model: &Arc<EnvModel>,
+    range: std::ops::Range<usize>,
+    seed: u64,
+    act: &mut ActFn<'_>,
+) -> anyhow::Result<EvalSums> {
     use anyhow::Context as _;
     use rayon::prelude::*;
     let (d, a) = (model.obs_dim(), model.act_dim());
-    let steps_max = (model.episode.time_limit_secs * model.sim.control_hz)
-        .round()
-        .max(1.0);
-    let mut envs = (0..episodes)
+    let episodes = range.len();
+    let mut envs = range
         .map(|i| {
             ImitationEnv::new(model.clone(), sim::vec_env::env_seed(seed, i))
-                .with_context(|| format!("building test environment {i} of {episodes}"))
+                .with_context(|| format!("building test environment {i}"))
         })
         .collect::<anyhow::Result<Vec<ImitationEnv>>>()?;
     let n = envs.len();
@@ -127,41 +137,140 @@ pub fn evaluate(
             }
         }
     }
-    let k = n.max(1) as f64;
-    let mean_return = ret.iter().sum::<f64>() / k;
-    let cycle_secs = model.clip.duration_secs();
-    let sim_flight = tally.flight.flight(cycle_secs);
-    let err_n = tally.steps.max(1) as f64;
-    let clip_flight =
-        motion::airborne::clip_flight(c, &model.clip).context("measuring the clip's own flight")?;
     let standing_m = motion::airborne::standing_root_height_m(c);
-    let peak_root_height_m = peak_root_m
-        .iter()
-        .map(|&y| f64::from(y - standing_m))
-        .sum::<f64>()
-        / k;
-    Ok(EvalReport {
-        episodes: n,
-        mean_return,
-        normalized_return: mean_return / steps_max,
-        episode_len_mean: len.iter().sum::<usize>() as f64 / k,
-        falls: fell.iter().filter(|x| **x).count(),
-        invalid_episodes: invalid.iter().filter(|x| **x).count(),
-        success_rate: fell
+    let (flight_samples, flight_airborne) = tally.flight.counts();
+    let count = |v: &[bool]| v.iter().filter(|x| **x).count() as f64;
+    Ok(EvalSums {
+        episodes: episodes as f64,
+        ret: ret.iter().sum(),
+        len: len.iter().sum::<usize>() as f64,
+        falls: count(&fell),
+        invalid: count(&invalid),
+        successes: fell
             .iter()
             .zip(&strayed)
             .filter(|(f, s)| !**f && !**s)
-            .count() as f64
-            / k,
-        mpjpe_mm: 1000.0 * tally.mpjpe_sum_m / err_n,
-        mpjpe_local_mm: 1000.0 * tally.mpjpe_local_sum_m / err_n,
-        airborne_secs_per_cycle: sim_flight.airborne_secs_per_cycle,
-        clip_airborne_secs_per_cycle: clip_flight.airborne_secs_per_cycle,
-        peak_root_height_m,
-        clip_peak_root_height_m: clip_flight.peak_root_height_m,
-        com_lateral_offset_m: tally.lateral_sum_m / err_n,
-        com_lateral_rms_m: (tally.lateral_sq_m2 / err_n).sqrt(),
+            .count() as f64,
+        peak_root_above_standing_m: peak_root_m.iter().map(|&y| f64::from(y - standing_m)).sum(),
+        steps: tally.steps as f64,
+        mpjpe_m: tally.mpjpe_sum_m,
+        mpjpe_local_m: tally.mpjpe_local_sum_m,
+        lateral_m: tally.lateral_sum_m,
+        lateral_sq_m2: tally.lateral_sq_m2,
+        flight_samples: flight_samples as f64,
+        flight_airborne: flight_airborne as f64,
     })
+}
+
+/// A test's sums over its episodes and steps: what adds up when parts of a test run on
+/// several ranks.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EvalSums {
+    /// Episodes.
+    pub episodes: f64,
+    /// Undiscounted returns.
+    pub ret: f64,
+    /// Episode lengths (control steps).
+    pub len: f64,
+    /// Falls (invalid episodes included).
+    pub falls: f64,
+    /// Invalid episodes.
+    pub invalid: f64,
+    /// Episodes that neither fell nor strayed.
+    pub successes: f64,
+    /// Per episode, the root's highest point above standing (m).
+    pub peak_root_above_standing_m: f64,
+    /// Test steps.
+    pub steps: f64,
+    /// Per step, the mean joint position error (m).
+    pub mpjpe_m: f64,
+    /// Per step, the root-relative one (m).
+    pub mpjpe_local_m: f64,
+    /// Per step, the centre of mass's lateral offset (m).
+    pub lateral_m: f64,
+    /// Per step, its square (m²).
+    pub lateral_sq_m2: f64,
+    /// Flight meter samples.
+    pub flight_samples: f64,
+    /// Of those, airborne.
+    pub flight_airborne: f64,
+}
+
+impl EvalSums {
+    /// The sums in a fixed order, for summing over ranks.
+    pub fn to_vec(self) -> Vec<f64> {
+        vec![
+            self.episodes,
+            self.ret,
+            self.len,
+            self.falls,
+            self.invalid,
+            self.successes,
+            self.peak_root_above_standing_m,
+            self.steps,
+            self.mpjpe_m,
+            self.mpjpe_local_m,
+            self.lateral_m,
+            self.lateral_sq_m2,
+            self.flight_samples,
+            self.flight_airborne,
+        ]
+    }
+
+    /// The inverse of [`EvalSums::to_vec`].
+    pub fn from_vec(v: &[f64]) -> Self {
+        let g = |i: usize| v.get(i).copied().unwrap_or(0.0);
+        Self {
+            episodes: g(0),
+            ret: g(1),
+            len: g(2),
+            falls: g(3),
+            invalid: g(4),
+            successes: g(5),
+            peak_root_above_standing_m: g(6),
+            steps: g(7),
+            mpjpe_m: g(8),
+            mpjpe_local_m: g(9),
+            lateral_m: g(10),
+            lateral_sq_m2: g(11),
+            flight_samples: g(12),
+            flight_airborne: g(13),
+        }
+    }
+
+    /// The test's report, with the clip's own flight for comparison.
+    pub fn report(&self, model: &EnvModel) -> anyhow::Result<EvalReport> {
+        use anyhow::Context as _;
+        let c = &model.character;
+        let steps_max = (model.episode.time_limit_secs * model.sim.control_hz)
+            .round()
+            .max(1.0);
+        let k = self.episodes.max(1.0);
+        let mean_return = self.ret / k;
+        let mut meter = motion::airborne::FlightMeter::new(c, model.control_dt_secs());
+        meter.add_counts(self.flight_samples as u64, self.flight_airborne as u64);
+        let sim_flight = meter.flight(model.clip.duration_secs());
+        let err_n = self.steps.max(1.0);
+        let clip_flight = motion::airborne::clip_flight(c, &model.clip)
+            .context("measuring the clip's own flight")?;
+        Ok(EvalReport {
+            episodes: self.episodes as usize,
+            mean_return,
+            normalized_return: mean_return / steps_max,
+            episode_len_mean: self.len / k,
+            falls: self.falls as usize,
+            invalid_episodes: self.invalid as usize,
+            success_rate: self.successes / k,
+            mpjpe_mm: 1000.0 * self.mpjpe_m / err_n,
+            mpjpe_local_mm: 1000.0 * self.mpjpe_local_m / err_n,
+            airborne_secs_per_cycle: sim_flight.airborne_secs_per_cycle,
+            clip_airborne_secs_per_cycle: clip_flight.airborne_secs_per_cycle,
+            peak_root_height_m: self.peak_root_above_standing_m / k,
+            clip_peak_root_height_m: clip_flight.peak_root_height_m,
+            com_lateral_offset_m: self.lateral_m / err_n,
+            com_lateral_rms_m: (self.lateral_sq_m2 / err_n).sqrt(),
+        })
+    }
 }
 
 /// An episode whose mean body-position error exceeds this (m) at any step after its first

@@ -2,6 +2,7 @@
 //! (`trainer run.toml`), evaluates checkpoints, imports BVH takes, inspects clips and repairs them.
 
 mod adapter;
+mod cluster;
 mod config;
 mod eval_cmd;
 mod evaluate;
@@ -12,6 +13,7 @@ mod paths;
 mod plot;
 mod repair_motion;
 mod run_files;
+mod test_hooks;
 mod train;
 
 use std::path::PathBuf;

@@ -12,7 +12,7 @@ use crate::train::TrainerState;
 pub struct Iteration {
     /// Samples before this iteration (for the checkpoints kept at sample counts).
     pub samples: u64,
-    /// The rollout's length.
+    /// The rollout's length over all ranks.
     pub len: usize,
     /// Reward terms and episode ends summed over the rollout.
     pub stats: adapter::StepStats,
@@ -39,9 +39,20 @@ pub struct Iteration {
     pub update_secs: f64,
 }
 
+/// The ranks' share of an iteration, for the metrics row.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Traffic {
+    /// Ranks.
+    pub ranks: usize,
+    /// Seconds in collectives.
+    pub secs: f64,
+    /// Bytes handed to collectives.
+    pub bytes: u64,
+}
+
 /// The row of the iteration `it` that brought the trainer to `state`, whose test phase (if
 /// any) took `test_secs`. Test fields repeat the latest test; reward terms are means per step.
-pub fn build(state: &TrainerState, it: &Iteration, test_secs: f64) -> MetricsRow {
+pub fn build(state: &TrainerState, it: &Iteration, test_secs: f64, traffic: Traffic) -> MetricsRow {
     let iter_secs = it.started.elapsed().as_secs_f64();
     let stats = &it.stats;
     let ends = (stats.falls + stats.time_limits + stats.successes + stats.invalid).max(1);
@@ -82,5 +93,8 @@ pub fn build(state: &TrainerState, it: &Iteration, test_secs: f64) -> MetricsRow
         secs_env: it.env_secs,
         secs_update: it.update_secs,
         secs_test: test_secs,
+        ranks: traffic.ranks as u64,
+        secs_allreduce: traffic.secs,
+        allreduce_bytes: traffic.bytes,
     }
 }

@@ -18,14 +18,8 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// Prepares the run folder: its sub-folders, and config.toml and an empty metrics.jsonl for
 /// a new run; for a resumed one (saved at `iteration`), the stale temporaries of a killed
 /// write removed and metrics.jsonl cut back to the whole lines of the iterations the saved
-/// state covers. Returns the configuration as config.toml stores it (the checkpoints' hash
-/// and clip name come from it, so that they are the same in every session of a run,
-/// wherever it was started from) and metrics.jsonl open for appending.
-pub fn prepare_folder(
-    cfg: &RunConfig,
-    dir: &RunFolder,
-    iteration: u64,
-) -> Result<(RunConfig, std::fs::File)> {
+/// state covers. Returns metrics.jsonl open for appending.
+pub fn prepare_folder(cfg: &RunConfig, dir: &RunFolder, iteration: u64) -> Result<std::fs::File> {
     for d in [dir.checkpoints(), dir.state()] {
         std::fs::create_dir_all(&d).with_context(|| format!("creating {}", d.display()))?;
     }
@@ -45,11 +39,10 @@ pub fn prepare_folder(
             .collect();
         write_atomic(&dir.metrics(), kept.as_bytes())?;
     }
-    let metrics = std::fs::OpenOptions::new()
+    std::fs::OpenOptions::new()
         .append(true)
         .open(dir.metrics())
-        .with_context(|| format!("opening {}", dir.metrics().display()))?;
-    Ok((stored, metrics))
+        .with_context(|| format!("opening {}", dir.metrics().display()))
 }
 
 /// The metadata every checkpoint of the run carries.
@@ -75,8 +68,10 @@ pub fn checkpoint_meta(
 }
 
 /// The configuration as config.toml stores it: the character and clip paths written so that
-/// the run folder stays valid when moved (see `runspec::paths::portable`).
-fn portable(cfg: &RunConfig, run_dir: &Path) -> RunConfig {
+/// the run folder stays valid when moved (see `runspec::paths::portable`). The checkpoints'
+/// hash and clip name come from it, so that they are the same in every session of a run,
+/// wherever it was started from.
+pub fn portable(cfg: &RunConfig, run_dir: &Path) -> RunConfig {
     let mut spec = cfg.env_spec();
     spec.make_portable(run_dir);
     let mut out = cfg.clone();

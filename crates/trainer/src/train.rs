@@ -24,6 +24,14 @@
 //! weights, optimiser state and metrics rows, bit for bit, as the run that was never stopped
 //! (`tests/exact_resume.rs`). A Ctrl-C stop saves the iteration it stopped at, between two
 //! such points: its resume starts new episodes there and is not bitwise the same.
+//!
+//! Several ranks (`mpirun -n N trainer run.toml`, see `cluster`): rank `r` steps its share
+//! of the run's environments (environment `i` of the run is seeded by `i` wherever it runs)
+//! and all ranks take the same update steps (`ppo::agent::update`); they agree on when to
+//! test and stop (rank 0's clock and anyone's stop request, reduced every iteration), split
+//! each test's episodes, compare a checksum of their training state every
+//! [`CHECKSUM_EVERY_ITERS`] iterations, and rank 0 alone writes the run folder. The saved
+//! state is the same whatever the number of ranks, so a run resumes on any number of them.
 
 use std::collections::BTreeMap;
 use std::io::Write as _;
@@ -38,10 +46,13 @@ use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
 use crate::adapter::{self, SimEnvs};
+use crate::cluster;
 use crate::config::RunConfig;
 use crate::evaluate::{self, EvalReport};
-use crate::metrics_row::Iteration;
-use crate::run_files::{checkpoint_meta, prepare_folder, save_state, trainer_state};
+use crate::metrics_row::{Iteration, Traffic};
+use crate::run_files::{checkpoint_meta, portable, prepare_folder, save_state, trainer_state};
+use crate::test_hooks;
+use ppo::Collective;
 use runspec::MetricsRow;
 use runspec::run_folder::{self, RunFolder};
 
@@ -65,6 +76,9 @@ pub struct TrainerState {
 /// Iterations between saves of the resumable state (`state/`) and `latest.safetensors`: a
 /// hard kill loses at most this many iterations.
 pub const STATE_SAVE_EVERY_ITERS: u64 = 10;
+
+/// Iterations between the ranks' comparisons of their training state's checksum.
+pub const CHECKSUM_EVERY_ITERS: u64 = 10;
 
 fn iter_seed(seed: u64, iteration: u64, stream: u64) -> u64 {
     seed ^ (iteration.wrapping_add(1)).wrapping_mul(0x9E37_79B9_7F4A_7C15)
@@ -101,17 +115,36 @@ pub fn check(config_path: Option<&Path>, overrides: &[String]) -> Result<()> {
 /// iterate (restart at a save point, rollout and update, test, log, checkpoint) until the
 /// sample or time budget is spent or a stop is asked for, and save.
 pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[String]) -> Result<()> {
-    let (cfg, dir, resuming) = open_run(config_path, resume, overrides)?;
-    let mut t = Trainer::new(cfg, dir, resuming)?;
+    let comm = cluster::init()?;
+    let result = run_on(&*comm, config_path, resume, overrides);
+    if let Err(err) = &result {
+        cluster::abort_on_error(&*comm, err);
+    }
+    result
+}
+
+/// [`run`] on the ranks `comm`.
+fn run_on(
+    comm: &dyn Collective,
+    config_path: Option<&Path>,
+    resume: Option<&Path>,
+    overrides: &[String],
+) -> Result<()> {
+    let (cfg, dir, resuming) = open_run(config_path, resume, overrides, comm.is_root())?;
+    let mut t = Trainer::new(cfg, dir, resuming, comm)?;
     let stop = stop_flag();
     let bar = progress_bar(&t);
     if !t.resumed() {
         t.seed_normaliser()?;
     }
-    while !t.budget_spent() && !stop.load(Ordering::SeqCst) {
+    let mut stopping = false;
+    while !t.budget_spent() && !stopping {
+        test_hooks::fault(comm, t.state.iteration + 1)?;
         t.restart_at_save_point();
         let it = t.rollout_and_update()?;
         let test_secs = t.test_phase()?;
+        t.check_ranks_agree()?;
+        stopping = t.sync_clock(stop.load(Ordering::SeqCst));
         let row = t.metrics_row(&it, test_secs);
         t.log(&row)?;
         t.checkpoint(it.samples)?;
@@ -126,16 +159,18 @@ pub fn run(config_path: Option<&Path>, resume: Option<&Path>, overrides: &[Strin
         ));
     }
     bar.finish_and_clear();
-    t.finish(stop.load(Ordering::SeqCst))
+    t.finish(stopping)
 }
 
 /// Opens the run: a run.toml to start (its folder must not hold a run yet), or a run folder
 /// to resume (its config.toml and saved state). Returns the configuration, the folder and
-/// whether it is a resume.
+/// whether it is a resume. Only the rank that writes the folder (`root`) checks what it
+/// holds; the others read the configuration only.
 fn open_run(
     config_path: Option<&Path>,
     resume: Option<&Path>,
     overrides: &[String],
+    root: bool,
 ) -> Result<(RunConfig, RunFolder, bool)> {
     match (config_path, resume) {
         (_, Some(run)) => {
@@ -151,7 +186,7 @@ fn open_run(
                 )
             })?;
             anyhow::ensure!(
-                dir.agent_state().is_file(),
+                !root || dir.agent_state().is_file(),
                 "{}: no saved state to resume from (no {})",
                 run.display(),
                 dir.agent_state().display()
@@ -161,7 +196,7 @@ fn open_run(
         (Some(path), None) => {
             let cfg = RunConfig::load_with(path, overrides)?;
             let dir = RunFolder::new(cfg.train.runs_dir.join(cfg.name()));
-            if dir.config().exists() {
+            if root && dir.config().exists() {
                 anyhow::bail!(
                     "{} already holds a run; continue it with `--resume {}` or set another [train] name",
                     dir.root.display(),
@@ -183,8 +218,11 @@ fn stop_flag() -> Arc<AtomicBool> {
     stop
 }
 
-/// The progress bar over the run's sample budget.
-fn progress_bar(t: &Trainer) -> indicatif::ProgressBar {
+/// The progress bar over the run's sample budget (rank 0's; the other ranks draw none).
+fn progress_bar(t: &Trainer<'_>) -> indicatif::ProgressBar {
+    if !t.comm.is_root() {
+        return indicatif::ProgressBar::hidden();
+    }
     let bar = indicatif::ProgressBar::new(t.cfg.train.max_samples);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -197,7 +235,8 @@ fn progress_bar(t: &Trainer) -> indicatif::ProgressBar {
 }
 
 /// Everything a training run holds between iterations.
-struct Trainer {
+struct Trainer<'c> {
+    comm: &'c dyn Collective,
     cfg: RunConfig,
     ppo_cfg: ppo::Resolved,
     dir: RunFolder,
@@ -207,75 +246,92 @@ struct Trainer {
     state: TrainerState,
     envs: SimEnvs,
     rollout: ppo::Rollout,
-    metrics: std::fs::File,
+    /// Rank 0's metrics.jsonl (the other ranks write nothing).
+    metrics: Option<std::fs::File>,
     hash: String,
     meta: BTreeMap<String, String>,
     session_start: Instant,
     wall_before: f64,
 }
 
-impl Trainer {
-    /// Builds the environments, the agent (restoring its saved state on a resume), the
-    /// vectorised environments seeded from (seed, iteration), and the run folder; prints the
-    /// start line.
-    fn new(cfg: RunConfig, dir: RunFolder, resuming: bool) -> Result<Self> {
+impl<'c> Trainer<'c> {
+    /// Builds the environments (this rank's share), the agent (restoring its saved state on
+    /// a resume: rank 0 reads it and every rank gets rank 0's), the vectorised environments
+    /// seeded from (seed, iteration), and the run folder (rank 0); checks that the ranks
+    /// agree on the configuration; prints the start line.
+    fn new(
+        cfg: RunConfig,
+        dir: RunFolder,
+        resuming: bool,
+        comm: &'c dyn Collective,
+    ) -> Result<Self> {
         let ppo_cfg = cfg.ppo.resolve()?;
+        let stored = portable(&cfg, &dir.root);
+        let hash = stored.hash()?;
+        cluster::check_same_config(comm, &hash)?;
         let mut spec = cfg.env_spec();
         spec.episode.time_limit_secs = cfg.train.episode_secs;
         let model = Arc::new(spec.build_model()?);
         let test_model = evaluate::test_model(&model, cfg.train.test_episode_secs)?;
-        let threads = set_threads(cfg.train.threads);
+        let threads = set_threads(cfg.train.threads, comm.local_ranks());
         let seed = cfg.train.seed;
-        // The agent, and for a resumed run its saved state (which also holds the trainer's:
-        // the iteration that seeds the environments below).
-        let new_agent = || {
-            tch::manual_seed(seed as i64);
-            ppo::Agent::new(ppo_cfg.clone(), adapter::spaces(&model))
-        };
-        let mut agent = new_agent()?;
-        let mut state = TrainerState::default();
-        if resuming {
-            let extra = agent.load_state(&dir.agent_state())?;
-            state = trainer_state(extra, &dir)?;
-            if state.iteration == 0 {
-                // Saved before its first iteration: nothing was learnt, start afresh.
-                agent = new_agent()?;
-            }
-        }
+        anyhow::ensure!(
+            cfg.train.num_envs >= comm.size(),
+            "[train] num_envs = {} for {} ranks: every rank needs at least one environment",
+            cfg.train.num_envs,
+            comm.size()
+        );
+        let (first_env, envs_here) = cluster::share(cfg.train.num_envs, comm);
+        let (mut agent, state) =
+            Self::agent_and_state(&cfg, &ppo_cfg, &model, &dir, resuming, comm)?;
+        agent.broadcast_from_root(comm);
         let envs = SimEnvs::new(
             model.clone(),
-            cfg.train.num_envs,
+            first_env,
+            envs_here,
             iter_seed(seed, state.iteration, 1),
         )?;
         let rollout = ppo::Rollout::new(
             ppo_cfg.steps_per_env,
-            cfg.train.num_envs,
+            envs_here,
             model.obs_dim(),
             model.act_dim(),
-        );
-        let (stored, metrics) = prepare_folder(&cfg, &dir, state.iteration)?;
-        let hash = stored.hash()?;
+        )
+        .with_first_env(first_env);
+        let metrics = if comm.is_root() {
+            Some(prepare_folder(&cfg, &dir, state.iteration)?)
+        } else {
+            None
+        };
         let meta = checkpoint_meta(&cfg, &stored, &model);
         let resumed = state.iteration > 0;
-        println!(
-            "trainer: {} run {} ({} envs, {} threads, {} Hz physics, ppo preset {}){}",
-            if resumed { "resuming" } else { "starting" },
-            dir.root.display(),
-            cfg.train.num_envs,
-            threads,
-            cfg.sim.sim_hz,
-            ppo_cfg.preset,
-            if resumed {
-                format!(
-                    " at iteration {}, {} samples",
-                    state.iteration, state.samples
-                )
-            } else {
-                String::new()
-            }
-        );
+        if comm.is_root() {
+            println!(
+                "trainer: {} run {} ({} envs, {}{} threads, {} Hz physics, ppo preset {}){}",
+                if resumed { "resuming" } else { "starting" },
+                dir.root.display(),
+                cfg.train.num_envs,
+                if comm.is_parallel() {
+                    format!("{} ranks × ", comm.size())
+                } else {
+                    String::new()
+                },
+                threads,
+                cfg.sim.sim_hz,
+                ppo_cfg.preset,
+                if resumed {
+                    format!(
+                        " at iteration {}, {} samples",
+                        state.iteration, state.samples
+                    )
+                } else {
+                    String::new()
+                }
+            );
+        }
         let wall_before = state.wall_secs;
         Ok(Self {
+            comm,
             cfg,
             ppo_cfg,
             dir,
@@ -293,6 +349,40 @@ impl Trainer {
         })
     }
 
+    /// A fresh agent, or on a resume rank 0's saved one and the trainer's state (sent to
+    /// every rank; the agent's weights follow in [`ppo::Agent::broadcast_from_root`]).
+    fn agent_and_state(
+        cfg: &RunConfig,
+        ppo_cfg: &ppo::Resolved,
+        model: &sim::EnvModel,
+        dir: &RunFolder,
+        resuming: bool,
+        comm: &dyn Collective,
+    ) -> Result<(ppo::Agent, TrainerState)> {
+        let seed = cfg.train.seed;
+        let new_agent = || {
+            tch::manual_seed(seed as i64);
+            ppo::Agent::new(ppo_cfg.clone(), adapter::spaces(model))
+        };
+        let mut agent = new_agent()?;
+        let mut state = TrainerState::default();
+        if resuming {
+            let mut bytes = Vec::new();
+            if comm.is_root() {
+                let extra = agent.load_state(&dir.agent_state())?;
+                state = trainer_state(extra, dir)?;
+                bytes = serde_json::to_vec(&state)?;
+            }
+            comm.broadcast_bytes(&mut bytes);
+            state = serde_json::from_slice(&bytes).context("rank 0's trainer state")?;
+            if state.iteration == 0 {
+                // Saved before its first iteration: nothing was learnt, start afresh.
+                agent = new_agent()?;
+            }
+        }
+        Ok((agent, state))
+    }
+
     fn resumed(&self) -> bool {
         self.state.iteration > 0
     }
@@ -300,18 +390,22 @@ impl Trainer {
     /// Seeds the observation normaliser with one rollout before the first update
     /// (DeepMimic's initial samples), so that the first update does not see raw inputs.
     fn seed_normaliser(&mut self) -> Result<()> {
-        let mut rng = Pcg64Mcg::seed_from_u64(iter_seed(self.seed, 0, 4));
         self.rollout
-            .collect(&self.agent, &mut self.envs, 1.0, &mut rng)?;
+            .collect(&self.agent, &mut self.envs, 1.0, iter_seed(self.seed, 0, 4))?;
         self.agent
             .norm
-            .update(self.rollout.observations(), self.rollout.len());
+            .update_all(self.rollout.observations(), self.rollout.len(), self.comm);
         self.agent.refresh_norm();
-        self.state.samples += self.rollout.len() as u64;
+        self.state.samples += self.samples_per_iteration();
         let _ = self.envs.take_stats();
         // The clock starts here, as it always has.
         self.session_start = Instant::now();
         Ok(())
+    }
+
+    /// Samples of one rollout of every rank.
+    fn samples_per_iteration(&self) -> u64 {
+        (self.cfg.train.num_envs * self.ppo_cfg.steps_per_env) as u64
     }
 
     /// The sample budget, or the time budget when one is set, is spent.
@@ -349,43 +443,59 @@ impl Trainer {
         let x = (samples as f64 / ppo_cfg.exploration_anneal_samples.max(1) as f64).min(1.0);
         let rate =
             ppo_cfg.exploration_start + (ppo_cfg.exploration_end - ppo_cfg.exploration_start) * x;
-        let mut rng = Pcg64Mcg::seed_from_u64(iter_seed(self.seed, self.state.iteration, 2));
+        let iteration = self.state.iteration;
         let phys0 = self.envs.venv.counters().physics_nanos;
-        self.rollout
-            .collect(&self.agent, &mut self.envs, rate, &mut rng)?;
+        self.rollout.collect(
+            &self.agent,
+            &mut self.envs,
+            rate,
+            iter_seed(self.seed, iteration, 2),
+        )?;
         let physics_cpu_secs = 1e-9 * (self.envs.venv.counters().physics_nanos - phys0) as f64;
         let rollout_secs = started.elapsed().as_secs_f64();
         let batch = self.rollout.to_batch(ppo_cfg.gamma, ppo_cfg.lambda);
+        test_hooks::dump_batch(self.comm, iteration + 1, &batch)?;
         let t_update = Instant::now();
-        let update = self
-            .agent
-            .update(&batch, |n| ppo::rollout::permutation(n, &mut rng));
-        self.agent.norm.update(&batch.obs, batch.len());
+        // The same permutation of the whole batch on every rank.
+        let mut rng = Pcg64Mcg::seed_from_u64(iter_seed(self.seed, iteration, 5));
+        let update = self.agent.update(
+            &batch,
+            |n| ppo::rollout::permutation(n, &mut rng),
+            self.comm,
+        );
+        self.agent
+            .norm
+            .update_all(&batch.obs, batch.len(), self.comm);
         self.agent.refresh_norm();
         let update_secs = t_update.elapsed().as_secs_f64();
         self.state.iteration += 1;
-        self.state.samples += self.rollout.len() as u64;
+        self.state.samples += self.samples_per_iteration();
         // The episodes the batch learns from: an exploded (Invalid) episode's samples are
         // left out of the batch, so it is left out of these means too (and counted in
         // `invalid_episodes`). Null when no such episode ended in this iteration.
-        let episodes: Vec<&ppo::rollout::Episode> = self
+        let mut sums = [0.0f64; 3];
+        for e in self
             .rollout
             .episodes
             .iter()
             .filter(|e| e.end != ppo::StepEnd::Discard)
-            .collect();
-        let mean_of = |f: fn(&ppo::rollout::Episode) -> f64| {
-            (!episodes.is_empty())
-                .then(|| episodes.iter().map(|e| f(e)).sum::<f64>() / episodes.len() as f64)
-        };
+        {
+            sums[0] += 1.0;
+            sums[1] += e.ret;
+            sums[2] += e.len as f64;
+        }
+        self.comm.sum_f64(&mut sums);
+        let mean_of = |k: usize| (sums[0] > 0.0).then(|| sums[k] / sums[0]);
+        let mut stats = self.envs.take_stats().to_sums();
+        self.comm.sum_f64(&mut stats);
         Ok(Iteration {
             samples,
-            len: self.rollout.len(),
-            stats: self.envs.take_stats(),
-            train_return: mean_of(|e| e.ret),
-            episode_len: mean_of(|e| e.len as f64),
+            len: self.samples_per_iteration() as usize,
+            stats: adapter::StepStats::from_sums(stats),
+            train_return: mean_of(1),
+            episode_len: mean_of(2),
             update,
-            explained_variance: batch.explained_variance(),
+            explained_variance: batch.explained_variance(self.comm),
             exploration_rate: rate,
             time_limit_secs: limit,
             started,
@@ -397,15 +507,42 @@ impl Trainer {
         })
     }
 
-    fn clock(&mut self) {
+    /// Brings the clock up to date: rank 0's, on every rank, so that all ranks agree on
+    /// the time budget. Returns whether any rank was asked to stop (`stop` is this rank's).
+    fn sync_clock(&mut self, stop: bool) -> bool {
         self.state.wall_secs = self.wall_before + self.session_start.elapsed().as_secs_f64();
+        if !self.comm.is_parallel() {
+            return stop;
+        }
+        let mut wall = vec![
+            if self.comm.is_root() {
+                self.state.wall_secs
+            } else {
+                f64::NEG_INFINITY
+            },
+            f64::from(u8::from(stop)),
+        ];
+        self.comm.max_f64(&mut wall);
+        self.state.wall_secs = wall[0];
+        wall[1] > 0.0
+    }
+
+    /// Every [`CHECKSUM_EVERY_ITERS`] iterations the ranks compare their training state's
+    /// checksum: a difference (a rank that drifted) stops the run with an error.
+    fn check_ranks_agree(&mut self) -> Result<()> {
+        let i = self.state.iteration;
+        if !self.comm.is_parallel() || !i.is_multiple_of(CHECKSUM_EVERY_ITERS) {
+            return Ok(());
+        }
+        test_hooks::perturb(self.comm, i, &mut self.agent);
+        cluster::check_same_state(self.comm, self.agent.checksum(), i)
     }
 
     /// The test phase, at iteration 1, every `test_every_iters` and at the last iteration
     /// (the budget check will stop after this one: a run always ends with a fresh test of
     /// its final policy). Keeps the best checkpoint. Returns its seconds (0: no test).
     fn test_phase(&mut self) -> Result<f64> {
-        self.clock();
+        self.sync_clock(false);
         let i = self.state.iteration;
         if !(i == 1 || i.is_multiple_of(self.cfg.train.test_every_iters) || self.budget_spent()) {
             return Ok(0.0);
@@ -416,6 +553,7 @@ impl Trainer {
             &self.test_model,
             self.cfg.train.test_episodes,
             iter_seed(self.seed, i, 3),
+            self.comm,
         )?;
         let secs = t0.elapsed().as_secs_f64();
         if self
@@ -430,24 +568,36 @@ impl Trainer {
         Ok(secs)
     }
 
-    /// The iteration's metrics row.
+    /// The iteration's metrics row (the clock as [`Trainer::sync_clock`] left it).
     fn metrics_row(&mut self, it: &Iteration, test_secs: f64) -> MetricsRow {
-        self.clock();
-        crate::metrics_row::build(&self.state, it, test_secs)
+        let (secs, bytes) = self.comm.take_traffic();
+        let traffic = Traffic {
+            ranks: self.comm.size(),
+            secs,
+            bytes,
+        };
+        crate::metrics_row::build(&self.state, it, test_secs, traffic)
     }
 
-    /// Appends `row` to metrics.jsonl in one write (a hard kill leaves it complete or absent).
+    /// Appends `row` to metrics.jsonl in one write (a hard kill leaves it complete or absent);
+    /// rank 0 only.
     fn log(&mut self, row: &MetricsRow) -> Result<()> {
-        self.metrics
+        let Some(metrics) = self.metrics.as_mut() else {
+            return Ok(());
+        };
+        metrics
             .write_all(row.to_line().as_bytes())
-            .and_then(|()| self.metrics.flush())
+            .and_then(|()| metrics.flush())
             .with_context(|| format!("writing {}", self.dir.metrics().display()))
     }
 
     /// The checkpoints of this iteration: the state and `latest` at a save point, those kept
     /// at sample counts first reached in it, and the periodic one. `samples_before` is the
-    /// count before this iteration.
+    /// count before this iteration. Rank 0 only.
     fn checkpoint(&self, samples_before: u64) -> Result<()> {
+        if !self.comm.is_root() {
+            return Ok(());
+        }
         let state = &self.state;
         if state.iteration.is_multiple_of(STATE_SAVE_EVERY_ITERS) {
             save_state(&self.agent, state, &self.dir)?;
@@ -475,8 +625,11 @@ impl Trainer {
         Ok(())
     }
 
-    /// Writes the policy checkpoint `checkpoints/<name>`.
+    /// Writes the policy checkpoint `checkpoints/<name>` (rank 0; a no-op on the others).
     fn save(&self, name: &str) -> Result<()> {
+        if !self.comm.is_root() {
+            return Ok(());
+        }
         let ck = self.agent.to_checkpoint(
             self.state.iteration,
             self.state.samples,
@@ -489,6 +642,9 @@ impl Trainer {
 
     /// Saves the state and `latest`, and says how the run ended (and how to continue it).
     fn finish(&self, interrupted: bool) -> Result<()> {
+        if !self.comm.is_root() {
+            return Ok(());
+        }
         save_state(&self.agent, &self.state, &self.dir)?;
         self.save(run_folder::LATEST)?;
         let how = if interrupted {
@@ -520,11 +676,11 @@ impl Trainer {
     }
 }
 
-/// Threads for the environments (rayon's global pool) and libtorch: `threads`, or one per
-/// core when 0.
-fn set_threads(threads: usize) -> usize {
+/// Threads for the environments (rayon's global pool) and libtorch: `threads`, or when 0
+/// one per core this process may use, shared among the `local_ranks` ranks on this machine.
+fn set_threads(threads: usize, local_ranks: usize) -> usize {
     let threads = if threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
+        cluster::default_threads(local_ranks)
     } else {
         threads
     };
@@ -536,12 +692,14 @@ fn set_threads(threads: usize) -> usize {
     threads
 }
 
-/// The test phase with the agent's deterministic policy.
+/// The test phase with the agent's deterministic policy; each rank runs its share of the
+/// episodes, and their sums make the report.
 fn test(
     agent: &ppo::Agent,
     model: &Arc<sim::EnvModel>,
     episodes: usize,
     seed: u64,
+    comm: &dyn Collective,
 ) -> Result<EvalReport> {
     let a = model.act_dim();
     let space = model.action_space.clone();
@@ -555,5 +713,9 @@ fn test(
             space.denormalize(m, o);
         }
     };
-    evaluate::evaluate(model, episodes, seed, &mut act)
+    let (first, count) = cluster::share(episodes, comm);
+    let part = evaluate::evaluate_part(model, first..first + count, seed, &mut act)?;
+    let mut sums = part.to_vec();
+    comm.sum_f64(&mut sums);
+    evaluate::EvalSums::from_vec(&sums).report(model)
 }
