@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Run-time packages of the viewer on a machine without a GPU (Debian/Ubuntu): Mesa's software
 # Vulkan driver (lavapipe) and Xvfb for the scripted window check, ImageMagick for its
-# screenshot. Mesa's GL driver (llvmpipe, libegl-mesa0 + libgl1-mesa-dri) also works alone.
+# screenshot, ffmpeg for `viewer --headless --video FILE.mp4`. Mesa's GL driver (llvmpipe, libegl-mesa0 + libgl1-mesa-dri) also works alone.
 # No-op when everything is installed; without root or apt-get it prints what to install.
 #   scripts/setup-viewer.sh [--check]
 set -euo pipefail
@@ -9,4 +9,4 @@ set -euo pipefail
 . "$(dirname "${BASH_SOURCE[0]}")/apt-ensure.sh"
 APT_NO_RECOMMENDS=1 apt_ensure setup-viewer \
   "install Mesa's Vulkan or GL software driver and Xvfb yourself" "$@" -- \
-  mesa-vulkan-drivers libvulkan1 xvfb xauth imagemagick
+  mesa-vulkan-drivers libvulkan1 xvfb xauth imagemagick ffmpeg

@@ -7,7 +7,9 @@
 #   4. scripts/setup-mpi.sh: OpenMPI and libclang for the trainer's `mpi` feature, whose
 #      multi-rank tests (crates/trainer/tests/mpi.rs) run `mpirun -n 2` (apt-get; no-op when
 #      present)
-#   5. cargo test --workspace --features trainer/mpi --locked, then one summary line
+#   5. scripts/setup-bvhio.sh: bvhio (PyPI) in .venv, the independent BVH reader that checks
+#      `trainer export` (no-op when present)
+#   6. cargo test --workspace --features trainer/mpi --locked, then one summary line
 #      "N passed, N failed, N skipped" and the reason for each skip
 # Tests that need the shared data set (beside this checkout) print "SKIP <test>: <why>" and pass
 # when it is absent; the summary counts them (a test that skips only a part counts too).
@@ -18,6 +20,7 @@ scripts/setup-data.sh
 scripts/setup-torch.sh
 scripts/setup-viewer.sh
 scripts/setup-mpi.sh
+scripts/setup-bvhio.sh
 # wgpu's Vulkan probe complains on stderr without it (harmless).
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}
 if [ "$#" -eq 0 ]; then set -- --workspace --features trainer/mpi; fi

@@ -143,6 +143,22 @@ pub struct FootStats {
     pub contact_height_mean_m: Option<f32>,
     /// Fraction of frames in contact.
     pub contact_fraction: f32,
+    /// Mean and largest pitch of the foot while in contact (deg; + = toes up): the angle
+    /// between the foot body's forward axis and the ground. A flat-footed stance is near
+    /// 0; a foot retargeted along a bone that points another way stands on its toes.
+    pub contact_pitch_mean_deg: Option<f32>,
+    /// The largest pitch while in contact (deg, absolute).
+    pub contact_pitch_max_deg: Option<f32>,
+}
+
+/// A foot whose mean pitch in contact exceeds this (deg) is reported as not flat.
+pub const FLAT_FOOT_LIMIT_DEG: f32 = 20.0;
+
+/// The pitch (deg, + = toes up) of a foot body rotated by `rotation`: the elevation of its
+/// forward axis (+x in the character's rest pose) above the ground plane.
+pub fn foot_pitch_deg(rotation: glam::Quat) -> f32 {
+    let forward = rotation * Vec3::X;
+    forward.y.clamp(-1.0, 1.0).asin().to_degrees()
 }
 
 /// Per-foot contact statistics and the deepest ground penetration of any body (m, ≥ 0).
@@ -153,6 +169,8 @@ pub fn ground_stats(character: &Character, clip: &MotionClip) -> Result<(Vec<Foo
     let mut lowest = vec![f32::INFINITY; feet.len()];
     let mut contact_sum = vec![0.0_f32; feet.len()];
     let mut contact_n = vec![0_usize; feet.len()];
+    let mut pitch_sum = vec![0.0_f32; feet.len()];
+    let mut pitch_max = vec![0.0_f32; feet.len()];
     let mut penetration = 0.0_f32;
     for (pose, vel) in clip.frames().iter().zip(clip.frame_vels()) {
         k.compute_with_vel(character, pose, vel);
@@ -165,6 +183,9 @@ pub fn ground_stats(character: &Character, clip: &MotionClip) -> Result<(Vec<Foo
             if y < CONTACT_HEIGHT_M && k.body_lin_vel_m_per_s[f].length() < CONTACT_SPEED_M_PER_S {
                 contact_sum[i] += y;
                 contact_n[i] += 1;
+                let pitch = foot_pitch_deg(k.world_from_body[f].rotation).abs();
+                pitch_sum[i] += pitch;
+                pitch_max[i] = pitch_max[i].max(pitch);
             }
         }
     }
@@ -177,6 +198,8 @@ pub fn ground_stats(character: &Character, clip: &MotionClip) -> Result<(Vec<Foo
             lowest_m: lowest[i],
             contact_height_mean_m: (contact_n[i] > 0).then(|| contact_sum[i] / contact_n[i] as f32),
             contact_fraction: contact_n[i] as f32 / n,
+            contact_pitch_mean_deg: (contact_n[i] > 0).then(|| pitch_sum[i] / contact_n[i] as f32),
+            contact_pitch_max_deg: (contact_n[i] > 0).then_some(pitch_max[i]),
         })
         .collect();
     Ok((stats, penetration))
@@ -276,13 +299,30 @@ pub(crate) fn fmt_feet(
             || "never in contact".to_owned(),
             |h| format!("{:.3} m mean height in contact", h),
         );
+        let pitch = match (foot.contact_pitch_mean_deg, foot.contact_pitch_max_deg) {
+            (Some(mean), Some(max)) => {
+                format!(", pitch in contact {mean:.1} deg mean, {max:.1} max")
+            }
+            _ => String::new(),
+        };
         writeln!(
             f,
-            "  {:<14} lowest {:+.3} m, {contact}, in contact {:.0}% of frames",
+            "  {:<14} lowest {:+.3} m, {contact}, in contact {:.0}% of frames{pitch}",
             foot.joint,
             foot.lowest_m,
             foot.contact_fraction * 100.0
         )?;
+        if let Some(mean) = foot
+            .contact_pitch_mean_deg
+            .filter(|m| *m > FLAT_FOOT_LIMIT_DEG)
+        {
+            writeln!(
+                f,
+                "  WARNING: {} is {mean:.0} deg from flat while in contact (over {FLAT_FOOT_LIMIT_DEG:.0}): \
+                 the character stands on its toes or heels",
+                foot.joint
+            )?;
+        }
     }
     writeln!(
         f,

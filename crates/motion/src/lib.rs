@@ -20,6 +20,7 @@
 
 pub mod airborne;
 pub mod bvh;
+pub mod bvh_write;
 pub mod character;
 pub mod character_toml;
 pub mod clip;

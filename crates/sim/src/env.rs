@@ -274,6 +274,20 @@ impl ImitationEnv {
     /// # Panics
     /// When `action` is not [`EnvModel::act_dim`] long or `obs_out` not [`EnvModel::obs_dim`].
     pub fn step(&mut self, action: &[f32], obs_out: &mut [f32]) -> StepInfo {
+        self.step_observed(action, obs_out, &mut |_| {})
+    }
+
+    /// [`ImitationEnv::step`], calling `after_physics_step(world)` after each of its physics
+    /// steps (for recording the motion at the physics rate: `trainer export --fps`).
+    ///
+    /// # Panics
+    /// As [`ImitationEnv::step`].
+    pub fn step_observed(
+        &mut self,
+        action: &[f32],
+        obs_out: &mut [f32],
+        after_physics_step: &mut dyn FnMut(&SimWorld),
+    ) -> StepInfo {
         let m = Arc::clone(&self.model);
         let c = &m.character;
         assert_eq!(action.len(), m.act_dim(), "action of the wrong length");
@@ -307,6 +321,7 @@ impl ImitationEnv {
             self.world.step();
             self.counters.physics_nanos += t0.elapsed().as_nanos() as u64;
             self.counters.physics_steps += 1;
+            after_physics_step(&self.world);
             fall_contact = self
                 .world
                 .ground_contact()

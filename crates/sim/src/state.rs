@@ -105,6 +105,32 @@ impl CharState {
         twist_angle(self.local_rot(character, j), Vec3::Z)
     }
 
+    /// The pose this state stands for, in a motion clip's coordinates: the root joint's
+    /// position and rotation, each spherical joint's rotation relative to its parent, each
+    /// revolute joint's angle, into `out` (laid out for `character`). Forward kinematics of
+    /// the result gives this state's joints and bodies back (the simulated character is a
+    /// reduced-coordinate multibody: its revolute joints turn about their axis only).
+    pub fn pose_into(&self, character: &Character, out: &mut motion::Pose) {
+        out.root_pos_m = self.root_pos_m();
+        out.root_rot = self.root_rot();
+        out.joints.clear();
+        out.joints.extend(
+            character
+                .joints
+                .iter()
+                .enumerate()
+                .map(|(j, joint)| match joint.kind {
+                    JointKind::Free | JointKind::Fixed => motion::JointCoord::None,
+                    JointKind::Spherical => {
+                        motion::JointCoord::Rotation(self.local_rot(character, j))
+                    }
+                    JointKind::Revolute => {
+                        motion::JointCoord::Angle(self.revolute_angle(character, j))
+                    }
+                }),
+        );
+    }
+
     /// Whole-body centre-of-mass velocity (m/s) with the character's body masses.
     pub fn com_vel_m_per_s(&self, character: &Character) -> Vec3 {
         let m = character.total_mass_kg();

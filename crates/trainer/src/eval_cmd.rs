@@ -1,13 +1,13 @@
 //! `trainer eval runs/<name>|checkpoint`: the test protocol with the plain-Rust policy.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 
-use anyhow::{Context as _, Result};
-use runspec::RunFolder;
+use anyhow::Result;
 
-use crate::config::RunConfig;
 use crate::evaluate;
+use crate::push_test;
+use crate::run_policy::RunPolicy;
 
 /// Arguments of `trainer eval`.
 #[derive(clap::Args)]
@@ -24,56 +24,64 @@ pub struct Args {
     /// Seed of the episodes' start times. Default 12345.
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
+    /// Instead of the test protocol, find the largest push the policy survives in each
+    /// direction (forward, backward, left, right; DeepMimic's protocol: 0.2 s on the
+    /// pelvis), by bisection over several push phases; a table, or JSON with --json.
+    #[arg(long)]
+    pub push_test: bool,
+    /// Body pushed by --push-test (a joint name). Default: the root (the pelvis).
+    #[arg(long, value_name = "BODY", requires = "push_test")]
+    pub push_body: Option<String>,
+    /// Push duration of --push-test (s).
+    #[arg(
+        long,
+        value_name = "SECS",
+        default_value_t = 0.2,
+        requires = "push_test"
+    )]
+    pub push_secs: f64,
+    /// Push phases of --push-test, spread evenly over the clip.
+    #[arg(long, value_name = "N", default_value_t = 8, requires = "push_test")]
+    pub push_phases: usize,
 }
 
-fn locate(target: &Path) -> Result<(PathBuf, PathBuf)> {
-    if target.is_dir() {
-        let run = RunFolder::new(target);
-        let ck = run.latest();
-        anyhow::ensure!(
-            ck.is_file(),
-            "{}: no {} in this run folder",
-            target.display(),
-            ck.display()
-        );
-        return Ok((run.config(), ck));
+fn push_test(args: &Args, run: &RunPolicy) -> Result<()> {
+    let c = &run.model.character;
+    let body = match &args.push_body {
+        None => 0,
+        Some(name) => c.joint_index(name).ok_or_else(|| {
+            let names: Vec<&str> = c.joints.iter().map(|j| j.name.as_str()).collect();
+            anyhow::anyhow!(
+                "--push-body: the character has no body '{name}' (bodies: {})",
+                names.join(", ")
+            )
+        })?,
+    };
+    let cfg = push_test::PushTestConfig {
+        body,
+        body_name: c.joints[body].name.clone(),
+        push_secs: args.push_secs,
+        phases: args.push_phases,
+    };
+    let report = push_test::run(&run.model, &run.policy, &cfg)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!("checkpoint {}", run.checkpoint.display());
+        print!("{report}");
     }
-    anyhow::ensure!(
-        target.is_file(),
-        "{}: no such run folder or checkpoint",
-        target.display()
-    );
-    let run = target
-        .parent()
-        .and_then(Path::parent)
-        .context("a checkpoint must sit in <run>/checkpoints/")?;
-    Ok((RunFolder::new(run).config(), target.to_path_buf()))
+    Ok(())
 }
 
 /// Runs `trainer eval`.
 pub fn run(args: &Args) -> Result<()> {
-    let (config, ck_path) = locate(&args.target)?;
-    let cfg = RunConfig::load(&config)
-        .with_context(|| format!("reading the run's {}", config.display()))?;
-    let model = cfg.env_spec().build_model()?;
-    let model = evaluate::test_model(&model, cfg.train.test_episode_secs)?;
-    let policy = policy::Policy::load(&ck_path)?;
-    anyhow::ensure!(
-        policy.obs_dim() == model.obs_dim() && policy.act_dim() == model.act_dim(),
-        "{}: a policy for {} observations and {} actions; this run's environment has {} and {}",
-        ck_path.display(),
-        policy.obs_dim(),
-        policy.act_dim(),
-        model.obs_dim(),
-        model.act_dim()
-    );
-    let (d, a) = (model.obs_dim(), model.act_dim());
-    let mut pol = policy;
-    let mut act = |obs: &[f32], rows: usize, out: &mut [f32]| {
-        for r in 0..rows {
-            pol.act(&obs[r * d..(r + 1) * d], &mut out[r * a..(r + 1) * a]);
-        }
-    };
+    let mut run = RunPolicy::open(&args.target)?;
+    if args.push_test {
+        return push_test(args, &run);
+    }
+    let model = evaluate::test_model(&run.model, run.cfg.train.test_episode_secs)?;
+    let (cfg, ck_path) = (run.cfg.clone(), run.checkpoint.clone());
+    let mut act = |obs: &[f32], rows: usize, out: &mut [f32]| run.act_rows(obs, rows, out);
     let episodes = args.episodes.unwrap_or(cfg.train.test_episodes).max(1);
     let report = evaluate::evaluate(&Arc::clone(&model), episodes, args.seed, &mut act)?;
     if args.json {

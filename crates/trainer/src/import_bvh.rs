@@ -12,8 +12,9 @@ pub struct Args {
     /// The BVH take.
     #[arg(long, value_name = "FILE")]
     bvh: PathBuf,
-    /// Joint map: a TOML file (`[joints]` character_joint = "BvhJoint"), or `auto` to guess it
-    /// from common naming schemes (CMU, Mixamo, plain LeftHip/LeftKnee/LeftAnkle).
+    /// Joint map: a TOML file (`[joints]` character_joint = "BvhJoint"), or `auto` to guess it:
+    /// the character's own joint names (a `trainer export` take), else common naming schemes
+    /// (CMU, Mixamo, plain LeftHip/LeftKnee/LeftAnkle).
     #[arg(long, value_name = "FILE|auto")]
     map: String,
     /// Output clip (DeepMimic motion JSON).
@@ -37,6 +38,10 @@ pub struct Args {
     /// Keep the take where it is in the world instead of starting at x = z = 0 facing +x.
     #[arg(long)]
     no_align: bool,
+    /// Keep the take's height instead of shifting it so that the feet's lowest point touches
+    /// the ground (for a take that is grounded already, such as `trainer export`'s).
+    #[arg(long)]
+    no_ground: bool,
     /// Also write the joint map that was used (TOML) to this file.
     #[arg(long, value_name = "FILE")]
     save_map: Option<PathBuf>,
@@ -96,6 +101,7 @@ pub fn run(args: &Args) -> Result<()> {
             Up::Z => UpAxis::Z,
         },
         align_start: !args.no_align,
+        ground: !args.no_ground,
         loop_mode: match args.loop_mode {
             Loop::Wrap => LoopMode::Wrap,
             Loop::None => LoopMode::Clamp,

@@ -6,13 +6,17 @@ mod cluster;
 mod config;
 mod eval_cmd;
 mod evaluate;
+mod export;
 mod import_bvh;
 mod inspect_motion;
 mod metrics_row;
 mod paths;
 mod plot;
+mod push_spec;
+mod push_test;
 mod repair_motion;
 mod run_files;
+mod run_policy;
 mod test_hooks;
 mod train;
 
@@ -35,6 +39,7 @@ use clap::{Parser, Subcommand};
         Train:     trainer data/runs/walk.toml          (writes runs/walk/)\n\
         Continue:  trainer --resume runs/walk\n\
         Evaluate:  trainer eval runs/walk [--json]\n\
+        Export:    trainer export runs/walk --out walk.bvh\n\
         Plot:      trainer plot runs/walk --out curve.png",
     arg_required_else_help = true,
     args_conflicts_with_subcommands = true
@@ -72,8 +77,12 @@ enum Command {
     /// its flight ballistic, land it and blend it back into its first frame (docs/STUDY.md).
     RepairMotion(repair_motion::Args),
     /// Evaluate a checkpoint with the test protocol: normalized return, episode length,
-    /// falls, success rate and MPJPE (deterministic policy, plain-Rust forward).
+    /// falls, success rate and MPJPE (deterministic policy, plain-Rust forward); or, with
+    /// --push-test, the largest push it survives in four directions.
     Eval(eval_cmd::Args),
+    /// Play a policy in its run's environment and write the simulated motion as a BVH take
+    /// or a DeepMimic clip (optionally with pushes), checked by reading it back.
+    Export(export::Args),
     /// Draw a run's learning curve (normalized return and episode length against samples
     /// and wall-clock minutes) from its metrics.jsonl into a PNG.
     Plot(plot::Args),
@@ -109,6 +118,7 @@ fn main() -> std::process::ExitCode {
         Some(Command::InspectMotion(args)) => inspect_motion::run(&args),
         Some(Command::RepairMotion(args)) => repair_motion::run(&args),
         Some(Command::Eval(args)) => eval_cmd::run(&args),
+        Some(Command::Export(args)) => export::run(&args),
         Some(Command::Plot(args)) => plot::run(&args),
         None if cli.check => train::check(cli.config.as_deref(), &cli.set),
         None => train::run(cli.config.as_deref(), cli.resume.as_deref(), &cli.set),

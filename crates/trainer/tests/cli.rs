@@ -206,3 +206,222 @@ fn bad_input_is_a_clear_error_not_a_panic() {
     ]);
     assert!(!ok && stderr.contains("must be mapped"), "{stderr}");
 }
+
+/// data/study/walk (the shipped walk policy) and a fresh temporary directory, or `None`
+/// with a SKIP line when the walk clip is absent.
+fn shipped_walk(test: &str) -> Option<(PathBuf, PathBuf)> {
+    let (_, dir) = common::walk_clip_and_temp_dir(test)?;
+    Some((repo().join("data/study/walk"), dir))
+}
+
+/// `trainer export WALK --out OUT --secs SECS EXTRA...`: its stdout (the export must succeed).
+fn export(walk: &std::path::Path, out: &std::path::Path, secs: &str, extra: &[&str]) -> String {
+    let mut args = vec![
+        "export",
+        walk.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--secs",
+        secs,
+    ];
+    args.extend_from_slice(extra);
+    let (ok, stdout, stderr) = trainer(&args);
+    assert!(ok, "{stderr}");
+    stdout
+}
+
+/// The humanoid the study's runs use.
+fn humanoid() -> motion::Character {
+    motion::character_toml::load(&repo().join("data/characters/humanoid3d.toml")).unwrap()
+}
+
+/// Largest distance (m) between the bodies of two clips' frames (forward kinematics).
+fn largest_body_distance_m(
+    c: &motion::Character,
+    a: &motion::MotionClip,
+    b: &motion::MotionClip,
+) -> f32 {
+    assert_eq!(a.num_frames(), b.num_frames());
+    let (mut ka, mut kb) = (motion::Kinematics::new(c), motion::Kinematics::new(c));
+    let mut worst = 0.0f32;
+    for (pa, pb) in a.frames().iter().zip(b.frames()) {
+        ka.compute(c, pa);
+        kb.compute(c, pb);
+        for (ta, tb) in ka.world_from_body.iter().zip(&kb.world_from_body) {
+            worst = worst.max(ta.translation.distance(tb.translation));
+        }
+    }
+    worst
+}
+
+#[test]
+fn export_round_trips_through_bvh_an_independent_reader_and_import() {
+    let Some((walk, dir)) = shipped_walk("export_round_trips") else {
+        return;
+    };
+    let (bvh, clip, joints) = (
+        dir.join("walk.bvh"),
+        dir.join("walk.txt"),
+        dir.join("joints.json"),
+    );
+    let export = |out: &std::path::Path, extra: &[&str]| export(&walk, out, "2", extra);
+    let stdout = export(
+        &bvh,
+        &[
+            "--units",
+            "cm",
+            "--joint-positions",
+            joints.to_str().unwrap(),
+        ],
+    );
+    // 2 s at the control rate (30 Hz): the start and 60 frames after it.
+    assert!(stdout.contains("(61 frames at 30 Hz, 2.000 s)"), "{stdout}");
+    assert!(
+        stdout.contains("read back: 61 frames, bodies within 0.0"),
+        "{stdout}"
+    );
+    let text = std::fs::read_to_string(&bvh).unwrap();
+    assert!(
+        text.contains("CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation")
+    );
+    // The humanoid's thigh is 0.421546 m long (data/characters/humanoid3d.toml, the knee's
+    // offset from the hip): 42.1546 cm in a take written in centimetres.
+    assert!(
+        text.contains("OFFSET 0 -42.15"),
+        "{}",
+        &text[..text.len().min(2000)]
+    );
+    let stdout = export(&clip, &[]);
+    assert!(stdout.contains("read back: 61 frames"), "{stdout}");
+
+    // An independent reader (bvhio from PyPI, its own forward kinematics) puts every joint
+    // within 1 mm of the simulation's joints.
+    let python = repo().join(".venv/bin/python");
+    let out = std::process::Command::new(&python)
+        .arg(repo().join("scripts/check-bvh.py"))
+        .args([
+            bvh.to_str().unwrap(),
+            joints.to_str().unwrap(),
+            "--units",
+            "cm",
+        ])
+        .output()
+        .unwrap_or_else(|e| panic!("{}: {e} (run scripts/setup-bvhio.sh)", python.display()));
+    let report =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "{report} (run scripts/setup-bvhio.sh)"
+    );
+    assert!(
+        report.contains("bvhio read 61 frames, 915 joint positions"),
+        "{report}"
+    );
+
+    // import-bvh onto the same character gives the exported clip back: joint to joint by
+    // name, no turn, no grounding, the same frame rate.
+    let imported = dir.join("imported.txt");
+    let (ok, stdout, stderr) = trainer(&[
+        "import-bvh",
+        "--bvh",
+        bvh.to_str().unwrap(),
+        "--map",
+        "auto",
+        "--out",
+        imported.to_str().unwrap(),
+        "--no-align",
+        "--no-ground",
+        "--fps",
+        "30",
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("the character's own names"), "{stdout}");
+    let c = humanoid();
+    let a = motion::deepmimic::load_clip(&clip, &c).unwrap();
+    let b = motion::deepmimic::load_clip(&imported, &c).unwrap();
+    let err_m = largest_body_distance_m(&c, &a, &b);
+    assert!(
+        err_m < 0.001,
+        "import-bvh of the export: bodies up to {:.3} mm away",
+        1000.0 * err_m
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn export_records_at_the_physics_rate_and_pushes() {
+    let Some((walk, dir)) = shipped_walk("export_pushes") else {
+        return;
+    };
+    let run = |out: &std::path::Path, extra: &[&str]| {
+        let mut all = vec!["--fps", "120"];
+        all.extend_from_slice(extra);
+        export(&walk, out, "1", &all)
+    };
+    let (calm, pushed) = (dir.join("calm.txt"), dir.join("pushed.txt"));
+    // 1 s at the walk's 120 Hz physics rate: 121 frames.
+    assert!(run(&calm, &[]).contains("(121 frames at 120 Hz"));
+    run(&pushed, &["--push", "root:0,0,150:0.2@0.3"]);
+    let c = humanoid();
+    let a = motion::deepmimic::load_clip(&calm, &c).unwrap();
+    let b = motion::deepmimic::load_clip(&pushed, &c).unwrap();
+    // Until the push (0.3 s = frame 36) the two exports are the same motion.
+    for f in 0..=36 {
+        assert!(
+            a.frames()[f].root_pos_m.distance(b.frames()[f].root_pos_m) < 1e-6,
+            "frame {f}"
+        );
+    }
+    // 150 N to the right for 0.2 s is 30 N·s on a 45.0 kg character (the humanoid's mass):
+    // 0.67 m/s to the right, which moves the pelvis at least several centimetres right
+    // (+z, the character's right at the start) within the next 0.5 s.
+    let dz = b.frames()[120].root_pos_m.z - a.frames()[120].root_pos_m.z;
+    assert!(dz > 0.03, "the push moved the pelvis {dz:+.3} m sideways");
+    // Bad requests are named errors.
+    for (args, want) in [
+        (vec!["--fps", "25"], "must divide"),
+        (vec!["--push", "hand:100:0.2@1"], "no body 'hand'"),
+        (vec!["--push", "root:100@1"], "expected BODY:FORCE:SECS@T"),
+    ] {
+        let mut all = vec!["export", walk.to_str().unwrap(), "--out", "/tmp/x.bvh"];
+        all.extend(args);
+        let (ok, _, stderr) = trainer(&all);
+        assert!(!ok && stderr.contains(want), "{stderr}");
+    }
+    let (ok, _, stderr) = trainer(&["export", walk.to_str().unwrap(), "--out", "/tmp/x.fbx"]);
+    assert!(!ok && stderr.contains("expected a .bvh"), "{stderr}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_push_test_finds_a_force_in_each_direction() {
+    let Some((walk, dir)) = shipped_walk("push_test") else {
+        return;
+    };
+    let (ok, stdout, stderr) = trainer(&[
+        "eval",
+        walk.to_str().unwrap(),
+        "--push-test",
+        "--push-phases",
+        "2",
+        "--json",
+    ]);
+    assert!(ok, "{stderr}");
+    let report: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let dirs = report["directions"].as_array().unwrap();
+    let names: Vec<&str> = dirs
+        .iter()
+        .map(|d| d["direction"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["forward", "backward", "left", "right"]);
+    for d in dirs {
+        let f = d["survived_n"].as_f64().unwrap();
+        // The shipped walk (NR 0.90) survives a small push, and no policy survives the
+        // bisection's 4000 N top (800 N·s on the 45 kg humanoid: 18 m/s): a force outside
+        // both bounds means the push was not applied or not bisected.
+        assert!((50.0..4000.0).contains(&f), "{d}");
+        assert_eq!(d["per_phase_n"].as_array().unwrap().len(), 2);
+    }
+    assert_eq!(report["push_secs"].as_f64(), Some(0.2));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

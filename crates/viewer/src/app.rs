@@ -30,6 +30,10 @@ pub use panels::{PLOTS_HEIGHT_PX, help_ui};
 /// [`ViewerApp::auto_reset`].
 pub const AUTO_RESET_SECS: f64 = 1.0;
 
+/// How often the app looks for a newer checkpoint and learning curve in the run folders it
+/// shows (s).
+pub const FOLLOW_INTERVAL_SECS: f64 = 1.0;
+
 /// Where a new pane's camera looks (m): the standing character's chest.
 const CAMERA_TARGET_M: Vec3 = Vec3::new(0.0, 0.9, 0.0);
 
@@ -109,6 +113,7 @@ pub struct ViewerApp {
     /// Show the frame-time line (off in snapshot tests, where it would vary).
     pub show_stats: bool,
     started: std::time::Instant,
+    last_follow: Option<std::time::Instant>,
     last_frame: Option<std::time::Instant>,
     browser: FileBrowser,
     browser_pane: usize,
@@ -139,6 +144,7 @@ impl ViewerApp {
             exit_after_secs: None,
             show_stats: true,
             started: std::time::Instant::now(),
+            last_follow: None,
             last_frame: None,
             browser: FileBrowser::default(),
             browser_pane: 0,
@@ -208,6 +214,7 @@ impl ViewerApp {
     pub fn ui_contents(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         self.tick();
+        self.follow_runs(&ctx);
         self.keyboard(&ctx);
         self.dropped_files(&ctx);
         self.messages_ui(ui);
@@ -238,6 +245,29 @@ impl ViewerApp {
             ctx.request_repaint();
         }
         self.exit_when_due(&ctx);
+    }
+
+    /// Every [`FOLLOW_INTERVAL_SECS`]: loads newer checkpoints and learning curves of the run
+    /// folders shown (a training in progress), even while paused; a problem becomes a
+    /// message (once).
+    fn follow_runs(&mut self, ctx: &egui::Context) {
+        let due = self
+            .last_follow
+            .is_none_or(|t| t.elapsed().as_secs_f64() >= FOLLOW_INTERVAL_SECS);
+        if due {
+            self.last_follow = Some(std::time::Instant::now());
+            for p in &mut self.panes {
+                if let Err(e) = p.session.follow() {
+                    let m = format!("Could not load the newer checkpoint: {e}");
+                    if !self.messages.contains(&m) {
+                        self.messages.push(m);
+                    }
+                }
+            }
+        }
+        if self.panes.iter().any(|p| p.session.follows_training()) {
+            ctx.request_repaint_after(std::time::Duration::from_secs_f64(FOLLOW_INTERVAL_SECS));
+        }
     }
 
     /// With [`ViewerApp::exit_after_secs`] passed: prints the frame statistics and closes.

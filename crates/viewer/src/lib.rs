@@ -16,6 +16,7 @@ pub mod plots;
 pub mod scene;
 pub mod session;
 pub mod source;
+pub mod video;
 pub mod view;
 
 pub use app::ViewerApp;

@@ -37,7 +37,8 @@ enum GhostArg {
         \x20          viewer --compare runs/walk runs/walk_paper\n\
         Headless:  viewer --headless runs/walk --out strip.png --every 0.5 --count 6\n\
         \x20          viewer --headless --compare runs/a runs/b --view front --out cmp.png\n\
-        \x20          viewer --headless runs/walk --frames-dir frames/ --every 0.0333 --count 150\n\n\
+        \x20          viewer --headless runs/walk --frames-dir frames/ --every 0.0333 --count 150\n\
+        \x20          viewer --headless runs/walk --video walk.mp4 --video-secs 10   (or walk.gif)\n\n\
         Without a GPU it renders through Mesa's software drivers (see README: Viewer)."
 )]
 struct Cli {
@@ -61,6 +62,17 @@ struct Cli {
     /// Headless: write one PNG per snapshot into this folder.
     #[arg(long, requires = "headless")]
     frames_dir: Option<PathBuf>,
+    /// Headless: a video of the run, clip or comparison: FILE.mp4 (H.264 through ffmpeg) or
+    /// FILE.gif (pure Rust), --video-secs long at --video-fps.
+    #[arg(long, requires = "headless", value_name = "FILE")]
+    video: Option<PathBuf>,
+    /// Headless: video length (s).
+    #[arg(long, requires = "video", value_name = "SECS", default_value_t = 5.0)]
+    video_secs: f64,
+    /// Headless: video frame rate (frames per second; the character moves at its control
+    /// rate, 30 Hz, so more repeats frames).
+    #[arg(long, requires = "video", value_name = "FPS", default_value_t = 30.0)]
+    video_fps: f64,
     /// Headless: snapshot times in seconds, comma-separated (default 0,0.5,1,1.5,2).
     #[arg(long, conflicts_with = "every")]
     times: Option<String>,
@@ -118,8 +130,13 @@ fn ghost(g: GhostArg) -> Ghost {
 }
 
 fn headless(cli: &Cli, mut sessions: Vec<Session>) -> Result<()> {
-    if cli.out.is_none() && cli.frames_dir.is_none() {
-        bail!("--headless needs --out strip.png and/or --frames-dir DIR");
+    if cli.out.is_none() && cli.frames_dir.is_none() && cli.video.is_none() {
+        bail!(
+            "--headless needs --out strip.png, --frames-dir DIR and/or --video FILE.mp4|FILE.gif"
+        );
+    }
+    if let Some(v) = &cli.video {
+        viewer::video::VideoFormat::of(v)?;
     }
     anyhow::ensure!(
         (16..=8192).contains(&cli.width) && (16..=8192).contains(&cli.height),
@@ -169,6 +186,31 @@ fn headless(cli: &Cli, mut sessions: Vec<Session>) -> Result<()> {
         })?;
         bar.finish_and_clear();
         eprintln!("viewer: wrote {total} frames into {}", dir.display());
+    }
+    if let Some(path) = &cli.video {
+        let video = viewer::video::VideoSpec {
+            figure: spec.clone(),
+            secs: cli.video_secs,
+            fps: cli.video_fps,
+        };
+        let frames = video.frames();
+        let bar = indicatif::ProgressBar::new(frames as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "video {bar:30} {pos}/{len} frames ({eta} left)",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        viewer::video::render_video(&mut ui, &mut sessions, &video, path, |k, _| {
+            bar.set_position(k as u64)
+        })?;
+        bar.finish_and_clear();
+        eprintln!(
+            "viewer: wrote {} ({frames} frames, {} s at {} fps)",
+            path.display(),
+            cli.video_secs,
+            cli.video_fps
+        );
     }
     if let Some(out) = &cli.out {
         let strip = figure::render_strip(&mut ui, &mut sessions, &spec)?;

@@ -15,6 +15,9 @@ use sim::{CharState, Done, EnvModel, ImitationEnv, RewardTerms};
 use crate::error::{Error, Result};
 use crate::source::{MetricsRow, Source, read_metrics};
 
+mod follow;
+pub use follow::Followed;
+
 /// Seconds of value and reward history kept for the plots.
 pub const HISTORY_SECS: f64 = 10.0;
 
@@ -83,6 +86,8 @@ pub struct Session {
     /// A problem reading the learning curve, shown beside it.
     pub metrics_problem: Option<String>,
     rng: Pcg64Mcg,
+    /// The run folder's files as last seen by [`Session::follow`].
+    watch: follow::Watch,
 }
 
 fn viewing_model(mut spec: runspec::EnvSpec) -> Result<(EnvModel, std::path::PathBuf)> {
@@ -153,6 +158,7 @@ impl Session {
             metrics,
             metrics_problem,
             rng: Pcg64Mcg::seed_from_u64(7),
+            watch: follow::Watch::default(),
             model,
             clip_path,
         };

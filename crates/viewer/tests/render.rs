@@ -171,3 +171,75 @@ fn headless_strip_through_egui_shows_the_clip_in_every_frame() {
         );
     }
 }
+
+#[test]
+fn headless_videos_are_a_gif_with_every_frame_and_an_mp4_ffprobe_reads() {
+    use image::AnimationDecoder as _;
+    let Some(clip) = test_data::deepmimic_clip("headless_video", "humanoid3d_walk.txt") else {
+        return;
+    };
+    let gpu = Gpu::new().unwrap_or_else(|e| panic!("{e}"));
+    let mut ui = viewer::gpu::headless::OffscreenUi::new(gpu);
+    let mut sessions = vec![viewer::Session::open(&clip, None).unwrap()];
+    let dir = common::temp_dir("headless_video");
+    // 0.5 s at 10 fps: t = 0, 0.1, ..., 0.5 s, six frames.
+    let spec = viewer::video::VideoSpec {
+        figure: viewer::figure::FigureSpec {
+            size_px: [160, 120],
+            ..viewer::figure::FigureSpec::default()
+        },
+        secs: 0.5,
+        fps: 10.0,
+    };
+    let gif = dir.join("walk.gif");
+    let mut seen = Vec::new();
+    viewer::video::render_video(&mut ui, &mut sessions, &spec, &gif, |k, n| {
+        seen.push((k, n))
+    })
+    .unwrap();
+    assert_eq!(seen.last(), Some(&(6, 6)));
+    let file = std::io::BufReader::new(std::fs::File::open(&gif).unwrap());
+    let frames = image::codecs::gif::GifDecoder::new(file)
+        .unwrap()
+        .into_frames()
+        .collect_frames()
+        .unwrap();
+    assert_eq!(frames.len(), 6);
+    let (numer, denom) = frames[0].delay().numer_denom_ms();
+    assert_eq!(
+        f64::from(numer) / f64::from(denom),
+        100.0,
+        "10 fps is 100 ms a frame"
+    );
+    assert_eq!(frames[0].buffer().dimensions(), (160, 120));
+    // The walk moves: the first and last frames differ (the camera follows the root, the
+    // legs swing).
+    assert_ne!(frames[0].buffer(), frames[5].buffer());
+
+    // MP4 through ffmpeg (scripts/setup-viewer.sh installs it); ffprobe reads its length:
+    // six frames at 10 fps last 0.6 s.
+    let mp4 = dir.join("walk.mp4");
+    viewer::video::render_video(&mut ui, &mut sessions, &spec, &mp4, |_, _| {})
+        .unwrap_or_else(|e| panic!("{e} (run scripts/setup-viewer.sh)"));
+    let out = std::process::Command::new("ffprobe")
+        .args([
+            "-v",
+            "error",
+            "-show_entries",
+            "format=duration",
+            "-of",
+            "csv=p=0",
+        ])
+        .arg(&mp4)
+        .output()
+        .unwrap_or_else(|e| panic!("ffprobe: {e} (run scripts/setup-viewer.sh)"));
+    let secs: f64 = String::from_utf8_lossy(&out.stdout).trim().parse().unwrap();
+    assert!((secs - 0.6).abs() < 0.05, "ffprobe: {secs} s");
+    // No temporary file is left beside the outputs.
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.contains("partial")), "{names:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

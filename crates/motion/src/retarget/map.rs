@@ -75,11 +75,28 @@ impl JointMap {
         Ok(map)
     }
 
-    /// Guesses the map from common naming schemes: CMU as converted in DeepMimic's
+    /// Guesses the map: joint to joint when the BVH has every one of the character's joint
+    /// names (exactly); else from common naming schemes: CMU as converted in DeepMimic's
     /// collection and plain `LeftHip/LeftKnee/LeftAnkle` names; Mixamo and the CMU BVH
     /// conversions with `LeftUpLeg/LeftLeg/LeftFoot`, `LeftArm/LeftForeArm/LeftHand`.
     /// Name matching ignores case, `_`, spaces and any `prefix:` (e.g. `mixamorig:`).
     pub fn auto(character: &Character, bvh: &Bvh) -> Result<Self> {
+        // A take with every one of the character's joint names (`trainer export` writes
+        // them) maps joint to joint.
+        let own: Option<Vec<(usize, usize)>> = character
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(c, j)| bvh.joint_index(&j.name).map(|b| (c, b)))
+            .collect();
+        if let Some(pairs) = own {
+            let map = Self {
+                pairs,
+                scheme: Some("the character's own"),
+            };
+            map.check("--map auto", character)?;
+            return Ok(map);
+        }
         let norm = |s: &str| -> String {
             let s = s.rsplit(':').next().unwrap_or(s);
             s.chars()

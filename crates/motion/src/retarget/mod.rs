@@ -8,9 +8,14 @@
 //!    character's rest bone direction(s) onto the BVH's rest bone direction(s) (so a T-pose
 //!    take drives a character whose arms hang down). Per frame the character joint's world
 //!    rotation is `C · W_b(t) · C⁻¹ · R_j`, and local rotations follow from the achieved parent
-//!    rotations; revolute joints keep only the twist about their hinge axis.
-//! 3. Grounding: the whole take is shifted vertically so the feet's lowest point touches the
-//!    ground, and (by default) turned and moved so that it starts at x = z = 0 facing +x.
+//!    rotations; revolute joints keep only the twist about their hinge axis. Where a bone's
+//!    direction says nothing about the segment's orientation, `R_j` is the identity instead
+//!    (rest-pose-relative transfer: the segment turns from its rest orientation as the BVH's
+//!    does from its own): for the feet, whose orientation (flat on the ground at rest in
+//!    both skeletons) matters more than where a foot bone or End Site happens to point, and
+//!    for leaves with no child and no End Site to give a direction.
+//! 3. Grounding: (by default) the whole take is shifted vertically so the feet's lowest point
+//!    touches the ground, and turned and moved so that it starts at x = z = 0 facing +x.
 //! 4. The frames are resampled to the requested frame rate and written as a DeepMimic clip.
 
 mod map;
@@ -51,6 +56,9 @@ pub struct RetargetOptions {
     pub up: UpAxis,
     /// Turn and move the take so it starts at x = z = 0 facing +x (as DeepMimic's clips).
     pub align_start: bool,
+    /// Shift the take vertically so that the feet's lowest point over it touches the
+    /// ground. Off for a take that is grounded already (an exported simulation).
+    pub ground: bool,
     /// Loop mode written to the clip.
     pub loop_mode: LoopMode,
 }
@@ -63,6 +71,7 @@ impl Default for RetargetOptions {
             fps: 30.0,
             up: UpAxis::Y,
             align_start: true,
+            ground: true,
             loop_mode: LoopMode::Clamp,
         }
     }
@@ -77,11 +86,33 @@ pub struct Retargeted {
     pub report: RetargetReport,
 }
 
+/// How a mapped joint's rotation is carried over from the BVH.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Transfer {
+    /// The character's rest bone direction(s) aligned with the BVH's: `R_j` from the bones.
+    BoneDirection,
+    /// The rotation relative to the rest pose: `R_j` = identity.
+    RestRelative,
+}
+
+impl Transfer {
+    /// A short name for the report.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::BoneDirection => "bone direction",
+            Self::RestRelative => "rest-relative",
+        }
+    }
+}
+
 /// One mapped joint's rest alignment and the bone used to measure its error.
 struct Bone {
     joint: usize,
     bvh: usize,
-    /// R_j: character rest bone frame → BVH rest bone frame (our axes).
+    /// How its rotation is carried over.
+    transfer: Transfer,
+    /// R_j: character rest bone frame → BVH rest bone frame (our axes); the identity for
+    /// [`Transfer::RestRelative`].
     rest_align: Quat,
     /// Bone direction in the character joint's frame (rest), and the BVH bone direction in the
     /// BVH joint's frame (our axes) — compared per frame for the quality report.
@@ -119,7 +150,6 @@ fn char_bone(
 fn bvh_bone(
     bvh: &Bvh,
     map: &JointMap,
-    character: &Character,
     children: &[Vec<usize>],
     rest: &[Vec3],
     conv: Quat,
@@ -138,7 +168,8 @@ fn bvh_bone(
             let dir = match (child, bvh.joints[b].end_site) {
                 (Some(c), _) => to(c),
                 (None, Some(e)) => conv * e,
-                (None, None) => conv * character.bodies[j].offset_m,
+                // No direction at all: the caller transfers this joint rest-relative.
+                (None, None) => Vec3::ZERO,
             };
             (dir, None)
         }
@@ -150,6 +181,44 @@ fn bvh_bone(
 
 fn leg_length(chain: [Vec3; 3]) -> f32 {
     (chain[1] - chain[0]).length() + (chain[2] - chain[1]).length()
+}
+
+/// Per mapped joint, how its rotation is carried over and its rest alignment `R_j`.
+fn rest_alignment(
+    character: &Character,
+    bvh: &Bvh,
+    map: &JointMap,
+    rest: &[Vec3],
+    conv: Quat,
+) -> Vec<Bone> {
+    let children = character.children();
+    let feet = character.foot_joints();
+    map.pairs
+        .iter()
+        .map(|&(j, b)| {
+            let (cp, cs) = char_bone(character, map, &children, j);
+            let (bp, bs) = bvh_bone(bvh, map, &children, rest, conv, j);
+            let degenerate = bp.length_squared() < 1e-12 || cp.length_squared() < 1e-12;
+            let transfer = if feet.contains(&j) || degenerate {
+                Transfer::RestRelative
+            } else {
+                Transfer::BoneDirection
+            };
+            let rest_align = match (transfer, cs, bs) {
+                (Transfer::RestRelative, _, _) => Quat::IDENTITY,
+                (_, Some(cs), Some(bs)) => rotation_between_frames(cp, cs, bp, bs),
+                _ => rotation_between(cp, bp),
+            };
+            Bone {
+                joint: j,
+                bvh: b,
+                transfer,
+                rest_align,
+                char_dir: cp,
+                bvh_dir: bp,
+            }
+        })
+        .collect()
 }
 
 /// Retargets `bvh` onto `character` with `map`.
@@ -190,27 +259,7 @@ pub fn retarget(
     let rest = bvh.rest_positions();
     let (conv, scale) = axes_and_scale(character, &rest, map, opts.up, [right, left])?;
 
-    // Rest alignment per mapped joint.
-    let children = character.children();
-    let bones: Vec<Bone> = map
-        .pairs
-        .iter()
-        .map(|&(j, b)| {
-            let (cp, cs) = char_bone(character, map, &children, j);
-            let (bp, bs) = bvh_bone(bvh, map, character, &children, &rest, conv, j);
-            let rest_align = match (cs, bs) {
-                (Some(cs), Some(bs)) => rotation_between_frames(cp, cs, bp, bs),
-                _ => rotation_between(cp, bp),
-            };
-            Bone {
-                joint: j,
-                bvh: b,
-                rest_align,
-                char_dir: cp,
-                bvh_dir: bp,
-            }
-        })
-        .collect();
+    let bones = rest_alignment(character, bvh, map, &rest, conv);
 
     let (first, last) = frame_range(bvh, opts)?;
 
@@ -252,22 +301,34 @@ pub fn retarget(
             }
         }
         for (b, errs) in bones.iter().zip(&mut bone_err) {
-            let char_dir = achieved[b.joint] * b.char_dir;
-            let bvh_dir = conv * world[b.bvh].rotation * conv.conjugate() * b.bvh_dir;
-            errs.push(crate::math::angle_between(char_dir, bvh_dir).to_degrees());
+            let bvh_world = conv * world[b.bvh].rotation * conv.conjugate();
+            let err = match b.transfer {
+                Transfer::BoneDirection => crate::math::angle_between(
+                    achieved[b.joint] * b.char_dir,
+                    bvh_world * b.bvh_dir,
+                ),
+                // The segment's orientation against the BVH's, both from their rest poses.
+                Transfer::RestRelative => {
+                    crate::math::quat_angle(achieved[b.joint].conjugate() * bvh_world)
+                }
+            };
+            errs.push(err.to_degrees());
         }
         poses.push(pose);
     }
 
-    align_and_ground(character, &mut poses, opts.align_start);
+    align_and_ground(character, &mut poses, opts.align_start, opts.ground);
 
     let clip = resample(bvh, poses, opts)?;
+    // A fixed joint (the wrists) only follows its parent: no figure of its own.
     let joint_errors = bones
         .iter()
         .zip(&bone_err)
+        .filter(|(b, _)| character.joints[b.joint].kind != JointKind::Fixed)
         .map(|(b, e)| JointError {
             joint: character.joints[b.joint].name.clone(),
             bvh_joint: bvh.joints[b.bvh].name.clone(),
+            transfer: b.transfer,
             mean_deg: e.iter().sum::<f32>() / e.len().max(1) as f32,
             max_deg: e.iter().copied().fold(0.0, f32::max),
         })
@@ -296,8 +357,9 @@ fn frame_range(bvh: &Bvh, opts: &RetargetOptions) -> Result<(usize, usize)> {
 }
 
 /// With `align_start`, turns and moves the take so that its first frame faces +x at x = z
-/// = 0; then lifts or lowers it so that its lowest foot point over the take is at y = 0.
-fn align_and_ground(character: &Character, poses: &mut [Pose], align_start: bool) {
+/// = 0; then, with `ground`, lifts or lowers it so that its lowest foot point over the take
+/// is at y = 0.
+fn align_and_ground(character: &Character, poses: &mut [Pose], align_start: bool, ground: bool) {
     if align_start {
         let heading = heading_rad(poses[0].root_rot);
         let turn = Quat::from_rotation_y(-heading);
@@ -306,6 +368,9 @@ fn align_and_ground(character: &Character, poses: &mut [Pose], align_start: bool
             p.root_pos_m = turn * (p.root_pos_m - origin);
             p.root_rot = turn * p.root_rot;
         }
+    }
+    if !ground {
+        return;
     }
     let feet = character.foot_joints();
     let mut k = Kinematics::new(character);

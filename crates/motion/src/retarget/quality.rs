@@ -7,14 +7,18 @@ use crate::character::Character;
 use crate::clip::MotionClip;
 use crate::inspect::{FootStats, LoopClosure, fmt_feet, ground_stats, loop_closure};
 
-/// Bone-direction error of one mapped joint over the take.
+/// Error of one mapped joint over the take: for a bone-direction transfer the angle between
+/// the character's and the BVH's bone direction, for a rest-relative one the angle between
+/// their orientations (each from its rest pose). Fixed joints have none.
 #[derive(Clone, Debug, PartialEq)]
 pub struct JointError {
     /// Character joint.
     pub joint: String,
     /// BVH joint driving it.
     pub bvh_joint: String,
-    /// Mean angle between the character's and the BVH's bone direction (deg).
+    /// How its rotation was carried over.
+    pub transfer: super::Transfer,
+    /// Mean angle (deg).
     pub mean_deg: f32,
     /// Largest such angle (deg).
     pub max_deg: f32,
@@ -65,12 +69,19 @@ impl fmt::Display for RetargetReport {
             "scale         {:.5} (character leg / BVH leg), BVH frames {}..={}",
             self.scale, self.bvh_frames.0, self.bvh_frames.1
         )?;
-        writeln!(f, "bone-direction error (character vs BVH)")?;
+        writeln!(
+            f,
+            "bone-direction error (character vs BVH; orientation error for rest-relative joints; fixed joints follow their parent)"
+        )?;
         for e in &self.joint_errors {
             writeln!(
                 f,
-                "  {:<14} <- {:<14} mean {:5.1} deg, max {:5.1} deg",
-                e.joint, e.bvh_joint, e.mean_deg, e.max_deg
+                "  {:<14} <- {:<14} mean {:5.1} deg, max {:5.1} deg  ({})",
+                e.joint,
+                e.bvh_joint,
+                e.mean_deg,
+                e.max_deg,
+                e.transfer.as_str()
             )?;
         }
         writeln!(f, "feet")?;

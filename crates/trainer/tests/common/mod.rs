@@ -32,9 +32,9 @@ pub fn trainer_in(cwd: &Path, args: &[&str]) -> (bool, String, String) {
     )
 }
 
-/// data/runs/smoke.toml with `max_samples`, its runs folder in a fresh temporary directory
-/// for `test` and the clip path made absolute: (that directory, the config file).
-pub fn smoke(test: &str, max_samples: u64) -> Option<(PathBuf, PathBuf)> {
+/// The walk clip (scripts/setup-data.sh puts it in data/motions) and a fresh temporary
+/// directory for `test`; `None`, with a SKIP line, when the clip is absent.
+pub fn walk_clip_and_temp_dir(test: &str) -> Option<(PathBuf, PathBuf)> {
     let walk = repo().join("data/motions/humanoid3d_walk.txt");
     if !walk.is_file() {
         println!(
@@ -46,6 +46,13 @@ pub fn smoke(test: &str, max_samples: u64) -> Option<(PathBuf, PathBuf)> {
     let dir = std::env::temp_dir().join(format!("trainer-{test}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
+    Some((walk, dir))
+}
+
+/// data/runs/smoke.toml with `max_samples`, its runs folder in a fresh temporary directory
+/// for `test` and the clip path made absolute: (that directory, the config file).
+pub fn smoke(test: &str, max_samples: u64) -> Option<(PathBuf, PathBuf)> {
+    let (walk, dir) = walk_clip_and_temp_dir(test)?;
     let text = std::fs::read_to_string(repo().join("data/runs/smoke.toml")).unwrap();
     let text = text
         .replace(

@@ -74,6 +74,17 @@ impl ViewerApp {
                 s.clip_label(),
                 s.model.character.name
             ));
+            if let Some((iteration, samples)) = s.checkpoint_iteration() {
+                ui.label(format!(
+                    "    iteration {iteration}, {:.2} M samples{}",
+                    samples as f64 / 1e6,
+                    if s.follows_training() {
+                        " (following the run: a newer checkpoint loads by itself)"
+                    } else {
+                        ""
+                    }
+                ));
+            }
         }
         ui.horizontal(|ui| {
             if ui.button("Open...").clicked() {
