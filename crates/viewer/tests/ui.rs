@@ -1,6 +1,7 @@
 //! UI checks with egui_kittest: the help panel lists every shortcut, the app opens a clip and
 //! shows its controls (snapshot), the controls act on the app, a right-drag on a body pushes
-//! it, and bad input becomes a message in the window rather than a crash.
+//! it, bad input becomes a message in the window rather than a crash, and the app follows a
+//! training in progress (a replaced checkpoint is loaded and its iteration shown).
 #![allow(
     clippy::unwrap_used,
     reason = "test code: a failed unwrap is a failed test"
@@ -145,4 +146,30 @@ fn right_drag_on_a_body_pushes_it_along_the_drag() {
     let (body, force) = s.active_push().unwrap();
     assert_eq!(body, CHEST);
     assert!(force.distance(expected) < 1e-3, "{force} vs {expected}");
+}
+
+#[test]
+fn the_app_follows_a_training_in_progress() {
+    // A run folder whose latest checkpoint is at iteration 0; the "trainer" then replaces it
+    // (a temporary file renamed over it, as the trainer writes) with one at iteration 42.
+    let dir = common::standing_run("follows_training");
+    let mut harness = app_harness(&dir);
+    harness.run();
+    harness.get_by_label_contains("iteration 0, 0.00 M samples (following the run");
+    let latest = dir.join("checkpoints/latest.safetensors");
+    let mut policy = policy::Policy::load(&latest).unwrap();
+    policy.checkpoint.iteration = 42;
+    policy.checkpoint.samples = 1_234_567;
+    let tmp = dir.join("checkpoints/.latest.tmp");
+    policy.checkpoint.save(&tmp).unwrap();
+    std::fs::rename(&tmp, &latest).unwrap();
+    // The app looks once a second, also while paused.
+    std::thread::sleep(std::time::Duration::from_millis(1100));
+    harness.run();
+    assert_eq!(
+        harness.state().panes[0].session.checkpoint_iteration(),
+        Some((42, 1_234_567))
+    );
+    harness.get_by_label_contains("iteration 42, 1.23 M samples");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
