@@ -9,7 +9,8 @@
 //!   in degrees. Revolute joints turn about their local z only (so only `Zrotation` moves);
 //!   fixed joints keep 3 channels at zero (some readers reject `CHANNELS 0`).
 //! - A joint without children ends in an `End Site` at twice its body's centre offset: the
-//!   far end of a segment whose centre of mass sits in its middle.
+//!   far end of a segment whose centre of mass sits in its middle ([`SHORT_BONE_M`] along
+//!   its parent's bone for a body centred on its joint).
 //! - Axes are the character's own: y up, the character starting towards +x, +z its right
 //!   (no axis change on the way out; `import-bvh --up y` reads them back as they are).
 //! - Euler angles are unwrapped frame to frame (no 360° jumps), so curves stay smooth in an
@@ -43,6 +44,9 @@ impl BvhUnits {
     }
 }
 
+/// Length (m) of the End Site of a leaf whose body is centred on its joint.
+pub const SHORT_BONE_M: f32 = 0.05;
+
 /// Channel names of the root and of every other joint, in file order.
 pub const ROOT_CHANNELS: &str = "Xposition Yposition Zposition Zrotation Yrotation Xrotation";
 /// See [`ROOT_CHANNELS`].
@@ -71,8 +75,8 @@ fn lengths(v_m: glam::Vec3, per_m: f32) -> String {
 
 /// `q` as intrinsic Z-Y-X Euler angles in degrees, `(z, y, x)` with `q = Rz · Ry · Rx`,
 /// computed in f64 from the rotation matrix (`R20 = -sin y`, `R10 / R00 = tan z`,
-/// `R21 / R22 = tan x`; at gimbal lock, |sin y| = 1, x = 0), each unwrapped to within 180° of
-/// `previous`.
+/// `R21 / R22 = tan x`; at gimbal lock, |sin y| = 1, x = 0); after the first frame, of the
+/// two angle sets of the rotation the one nearer `previous`, unwrapped to it.
 fn euler_zyx_deg(q: Quat, previous: Option<[f64; 3]>) -> [f64; 3] {
     let (x, y, z, w) = (
         f64::from(q.x),
@@ -99,13 +103,28 @@ fn euler_zyx_deg(q: Quat, previous: Option<[f64; 3]>) -> [f64; 3] {
     } else {
         ((-r01).atan2(r11), 0.0)
     };
-    let mut angles = [rz.to_degrees(), ry.to_degrees(), rx.to_degrees()];
-    if let Some(prev) = previous {
-        for (a, p) in angles.iter_mut().zip(prev) {
-            *a += 360.0 * ((p - *a) / 360.0).round();
+    let principal = [rz.to_degrees(), ry.to_degrees(), rx.to_degrees()];
+    let Some(prev) = previous else {
+        return principal;
+    };
+    // The same rotation's other set of Z-Y-X angles: (z + 180°, 180° - y, x + 180°). With y
+    // up the middle angle is the heading, which the principal set keeps within ±90°: past
+    // that, a turning character would jump by 180° between frames. Each set is unwrapped to
+    // within 180° of the previous frame, and the nearer set is written.
+    let other = [
+        principal[0] + 180.0,
+        180.0 - principal[1],
+        principal[2] + 180.0,
+    ];
+    let unwrap = |mut a: [f64; 3]| {
+        for (x, p) in a.iter_mut().zip(prev) {
+            *x += 360.0 * ((p - *x) / 360.0).round();
         }
-    }
-    angles
+        a
+    };
+    let distance = |a: &[f64; 3]| a.iter().zip(prev).map(|(x, p)| (x - p).abs()).sum::<f64>();
+    let (a, b) = (unwrap(principal), unwrap(other));
+    if distance(&b) < distance(&a) { b } else { a }
 }
 
 fn write_joint(
@@ -130,13 +149,17 @@ fn write_joint(
         let _ = writeln!(s, "{pad}  CHANNELS 3 {JOINT_CHANNELS}");
     }
     if children[j].is_empty() {
+        // A body centred on its joint (the humanoid's hands) still gets a short bone,
+        // continuing its parent's: a zero-length End Site hides the joint in some viewers.
+        let b = character.bodies[j].offset_m;
+        let end_m = if b.length_squared() > 1e-12 {
+            2.0 * b
+        } else {
+            joint.offset_m.normalize_or_zero() * SHORT_BONE_M
+        };
         let _ = writeln!(s, "{pad}  End Site");
         let _ = writeln!(s, "{pad}  {{");
-        let _ = writeln!(
-            s,
-            "{pad}    OFFSET {}",
-            lengths(2.0 * character.bodies[j].offset_m, scale)
-        );
+        let _ = writeln!(s, "{pad}    OFFSET {}", lengths(end_m, scale));
         let _ = writeln!(s, "{pad}  }}");
     }
     for &c in &children[j] {
@@ -296,6 +319,21 @@ mod tests {
         let q = Quat::from_rotation_x(181f32.to_radians());
         let a = euler_zyx_deg(q, Some([0.0, 0.0, 179.0]));
         assert!((a[2] - 181.0).abs() < 1e-3, "{a:?}");
+        // A character turning about y (the middle angle) past 90°: 89°, 91°, ..., 269°
+        // come out as themselves (no jump to the other angle set), and compose back.
+        let mut prev = None;
+        for k in 0..=90 {
+            let heading = 89.0 + 2.0 * f64::from(k);
+            let q = Quat::from_rotation_y((heading as f32).to_radians());
+            let a = euler_zyx_deg(q, prev);
+            if prev.is_some() {
+                assert!(
+                    (a[1] - heading).abs() < 1e-3 && a[0].abs() < 1e-3 && a[2].abs() < 1e-3,
+                    "{heading}: {a:?}"
+                );
+            }
+            prev = Some(a);
+        }
     }
 
     #[test]

@@ -143,11 +143,12 @@ pub struct FootStats {
     pub contact_height_mean_m: Option<f32>,
     /// Fraction of frames in contact.
     pub contact_fraction: f32,
-    /// Mean and largest pitch of the foot while in contact (deg; + = toes up): the angle
-    /// between the foot body's forward axis and the ground. A flat-footed stance is near
-    /// 0; a foot retargeted along a bone that points another way stands on its toes.
+    /// Mean absolute pitch of the foot while in contact (deg): the angle between the foot
+    /// body's forward axis and the ground ([`foot_pitch_deg`]), toes up or down alike. A
+    /// flat-footed stance is near 0; a foot retargeted along a bone that points another way
+    /// stands on its toes.
     pub contact_pitch_mean_deg: Option<f32>,
-    /// The largest pitch while in contact (deg, absolute).
+    /// The largest absolute pitch while in contact (deg).
     pub contact_pitch_max_deg: Option<f32>,
 }
 

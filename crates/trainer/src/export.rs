@@ -89,7 +89,18 @@ struct Recording {
     joint_pos_m: Vec<Vec<glam::Vec3>>,
     /// Seconds recorded and why the export stopped.
     secs: f64,
-    fell: bool,
+    end: End,
+}
+
+/// Why an export ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum End {
+    /// After `--secs`.
+    Complete,
+    /// The character fell.
+    Fell,
+    /// The simulation became invalid (non-finite or exploding); its last step is dropped.
+    Invalid,
 }
 
 impl Recording {
@@ -99,6 +110,12 @@ impl Recording {
         self.poses.push(pose);
         self.body_pos_m.push(state.body_pos_m.clone());
         self.joint_pos_m.push(state.joint_pos_m.clone());
+    }
+
+    fn truncate(&mut self, frames: usize) {
+        self.poses.truncate(frames);
+        self.body_pos_m.truncate(frames);
+        self.joint_pos_m.truncate(frames);
     }
 }
 
@@ -128,11 +145,7 @@ fn record(run: &mut RunPolicy, args: &Args, steps_per_frame: u64) -> Result<Reco
         );
     }
     let c = run.model.character.clone();
-    let pushes = args
-        .pushes
-        .iter()
-        .map(|p| p.resolve(&c))
-        .collect::<Result<Vec<_>>>()?;
+    let pushes = crate::push_spec::resolve_all(&args.pushes, &c)?;
     let episode = sim::EpisodeConfig {
         time_limit_secs: args.secs,
         random_start: args.seed.is_some(),
@@ -151,20 +164,23 @@ fn record(run: &mut RunPolicy, args: &Args, steps_per_frame: u64) -> Result<Reco
         body_pos_m: Vec::new(),
         joint_pos_m: Vec::new(),
         secs: 0.0,
-        fell: false,
+        end: End::Complete,
     };
     rec.add(&c, env.state());
     let mut physics_steps = 0u64;
     let mut scratch = CharState::new(&c);
-    let mut pending: Vec<_> = pushes.into_iter().collect();
+    // In start order and never overlapping (resolve_all checks), so each push is given in
+    // full before the next replaces it.
+    let mut pending = pushes.into_iter().peekable();
+    let frame_secs = steps_per_frame as f64 / model.sim.sim_hz;
     loop {
         let t = env.elapsed_secs();
-        if let Some(i) = pending.iter().position(|p| p.at_secs <= t + 1e-9) {
-            let p = pending.remove(i);
+        if let Some(p) = pending.next_if(|p| p.at_secs <= t + 1e-9) {
             let heading = motion::math::heading_rot(env.state().root_rot());
             env.push(p.body, heading * p.force_heading_n, p.secs);
         }
         run.act_rows(&obs, 1, &mut action);
+        let frames_before = rec.poses.len();
         let info = env.step_observed(&action, &mut obs, &mut |world| {
             physics_steps += 1;
             if physics_steps.is_multiple_of(steps_per_frame) {
@@ -172,16 +188,24 @@ fn record(run: &mut RunPolicy, args: &Args, steps_per_frame: u64) -> Result<Reco
                 rec.add(&c, &scratch);
             }
         });
-        rec.secs = env.elapsed_secs();
         match info.done {
             Done::Running => {}
-            Done::Fail | Done::Invalid => {
-                rec.fell = true;
+            Done::Fail => {
+                rec.end = End::Fell;
+                break;
+            }
+            Done::Invalid => {
+                // The step's frames may hold non-finite numbers: keep the motion up to it.
+                rec.truncate(frames_before);
+                rec.end = End::Invalid;
                 break;
             }
             _ => break,
         }
     }
+    // A fall ends its control step at the physics step where it happens: the frames say
+    // how long the motion is.
+    rec.secs = (rec.poses.len() - 1) as f64 * frame_secs;
     Ok(rec)
 }
 
@@ -301,10 +325,10 @@ pub fn run(args: &Args) -> Result<()> {
         args.out.display(),
         rec.poses.len(),
         rec.secs,
-        if rec.fell {
-            ": the character fell, the export ends there"
-        } else {
-            ""
+        match rec.end {
+            End::Complete => "",
+            End::Fell => ": the character fell, the export ends there",
+            End::Invalid => ": the simulation became invalid, the export ends at the step before",
         },
         run.checkpoint.display()
     );

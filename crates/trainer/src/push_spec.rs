@@ -101,9 +101,51 @@ impl PushSpec {
     }
 }
 
+/// Every push of `specs` resolved against `character`, in start order; pushes that overlap
+/// in time are an error (a new push replaces the one in progress, so the first would be cut
+/// short).
+pub fn resolve_all(specs: &[PushSpec], character: &Character) -> Result<Vec<ResolvedPush>> {
+    let mut pushes = specs
+        .iter()
+        .map(|p| p.resolve(character))
+        .collect::<Result<Vec<_>>>()?;
+    pushes.sort_by(|a, b| a.at_secs.total_cmp(&b.at_secs));
+    for w in pushes.windows(2) {
+        anyhow::ensure!(
+            w[1].at_secs >= w[0].at_secs + w[0].secs - 1e-9,
+            "--push: the push at {} s starts before the one at {} s ends ({} s): pushes may not overlap",
+            w[1].at_secs,
+            w[0].at_secs,
+            w[0].at_secs + w[0].secs
+        );
+    }
+    Ok(pushes)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn overlapping_pushes_are_an_error_and_the_rest_come_in_start_order() {
+        let c = motion::character_toml::load(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../data/characters/humanoid3d.toml"),
+        )
+        .unwrap();
+        let specs: Vec<PushSpec> = ["root:100:0.2@2", "chest:50:0.1@1"]
+            .iter()
+            .map(|s| s.parse().unwrap())
+            .collect();
+        let got = resolve_all(&specs, &c).unwrap();
+        assert_eq!((got[0].at_secs, got[1].at_secs), (1.0, 2.0));
+        let specs: Vec<PushSpec> = ["root:100:0.2@2", "chest:50:0.3@1.8"]
+            .iter()
+            .map(|s| s.parse().unwrap())
+            .collect();
+        let err = resolve_all(&specs, &c).unwrap_err().to_string();
+        assert!(err.contains("may not overlap"), "{err}");
+    }
 
     #[test]
     fn pushes_parse_with_one_or_three_force_components() {

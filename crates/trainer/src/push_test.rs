@@ -39,12 +39,14 @@ pub const DIRECTIONS: [(&str, Vec3); 4] = [
 /// What a push test measures.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PushTestConfig {
-    /// The pushed body (joint index) and its name.
+    /// The pushed body (joint index).
     pub body: usize,
+    /// Its name.
     pub body_name: String,
     /// Push duration (s).
     pub push_secs: f64,
-    /// Push phases, evenly spread over the clip: `k / phases` for k = 0..phases.
+    /// Push phases, evenly spread over the clip (`k / phases` for a looping clip; over the
+    /// phases whose trial fits for one that does not loop).
     pub phases: usize,
 }
 
@@ -70,13 +72,15 @@ pub struct PushTestReport {
     pub body: String,
     /// Push duration (s).
     pub push_secs: f64,
-    /// Seconds before and after the push.
+    /// Seconds of the policy's own motion before the push.
     pub settle_secs: f64,
+    /// Seconds after the push without a fall for a trial to survive.
     pub survive_secs: f64,
     /// Push phases.
     pub phases: Vec<f64>,
-    /// Bisection bounds (N).
+    /// Upper end of the bisection (N).
     pub max_force_n: f64,
+    /// Width of the bisection's final bracket (N).
     pub resolution_n: f64,
     /// Per direction.
     pub directions: Vec<DirectionResult>,
@@ -93,7 +97,8 @@ fn trial_model(model: &EnvModel, push_secs: f64) -> Result<Arc<EnvModel>> {
     Ok(Arc::new(model.with_episode(episode)?))
 }
 
-/// The clip time at which a trial pushing at `phase` starts.
+/// The clip time at which a trial pushing at `phase` starts (`phase` lies in
+/// [`push_phases`]' window, so a clip that does not loop never ends inside a trial).
 fn start_time_secs(model: &EnvModel, phase: f64) -> f64 {
     let dur = model.clip.duration_secs();
     let t = phase * dur - SETTLE_SECS;
@@ -102,6 +107,26 @@ fn start_time_secs(model: &EnvModel, phase: f64) -> f64 {
     } else {
         t.max(0.0)
     }
+}
+
+/// `n` push phases: `k / n` over a looping clip; for a clip that does not loop, spread over
+/// the phases whose trial fits in the clip (the settling before the push, the push and the
+/// watch after it), which must leave room for one.
+fn push_phases(model: &EnvModel, push_secs: f64, n: usize) -> Result<Vec<f64>> {
+    if model.clip.loop_mode() == motion::LoopMode::Wrap {
+        return Ok((0..n).map(|k| k as f64 / n as f64).collect());
+    }
+    let dur = model.clip.duration_secs();
+    let (lo, hi) = (SETTLE_SECS / dur, 1.0 - (push_secs + SURVIVE_SECS) / dur);
+    anyhow::ensure!(
+        hi >= lo,
+        "the clip does not loop and lasts {dur:.2} s: a push trial needs {:.2} s of it \
+         ({SETTLE_SECS} s before the push, the push, {SURVIVE_SECS} s after)",
+        SETTLE_SECS + push_secs + SURVIVE_SECS
+    );
+    Ok((0..n)
+        .map(|k| lo + (hi - lo) * (k as f64 + 0.5) / n as f64)
+        .collect())
 }
 
 /// One trial: does the policy stay up after a push of `force_n` along `dir`?
@@ -129,7 +154,8 @@ fn survives(
         match env.step(&action, &mut obs).done {
             Done::Running => {}
             Done::Fail | Done::Invalid => return false,
-            // The time limit lies beyond `end_secs`; a clip that ends counts as survived.
+            // Neither the time limit nor the end of a clip that does not loop lies before
+            // `end_secs` (`trial_model`, `push_phases`).
             _ => return true,
         }
     }
@@ -180,9 +206,7 @@ pub fn run(
         cfg.push_secs
     );
     let model = trial_model(model, cfg.push_secs)?;
-    let phases: Vec<f64> = (0..cfg.phases)
-        .map(|k| k as f64 / cfg.phases as f64)
-        .collect();
+    let phases = push_phases(&model, cfg.push_secs, cfg.phases)?;
     let jobs: Vec<(usize, usize)> = (0..DIRECTIONS.len())
         .flat_map(|d| (0..phases.len()).map(move |p| (d, p)))
         .collect();
@@ -266,5 +290,45 @@ impl std::fmt::Display for PushTestReport {
             )?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model_of(clip: &str) -> Option<EnvModel> {
+        let path = test_data::deepmimic_clip("push_phases", clip)?;
+        let mut spec = runspec::EnvSpec::default();
+        spec.motion.file = path;
+        spec.character.file = test_data::repo_root().join("data/characters/humanoid3d.toml");
+        Some(spec.build_model().unwrap())
+    }
+
+    #[test]
+    fn a_clip_that_does_not_loop_is_pushed_only_where_a_trial_fits() {
+        let (Some(walk), Some(getup), Some(kick)) = (
+            model_of("humanoid3d_walk.txt"),
+            model_of("humanoid3d_getup_faceup.txt"),
+            model_of("humanoid3d_kick.txt"),
+        ) else {
+            return;
+        };
+        // A looping clip: k / n.
+        assert_eq!(
+            push_phases(&walk, 0.2, 4).unwrap(),
+            vec![0.0, 0.25, 0.5, 0.75]
+        );
+        // The face-up get-up does not loop and lasts 3.767 s (the sum of its frame times):
+        // a trial (0.5 s before, 0.2 s push, 2 s after) fits for push phases from
+        // 0.5 / 3.767 = 0.1327 to 1 - 2.2 / 3.767 = 0.4160; 2 phases at the quarter points.
+        let p = push_phases(&getup, 0.2, 2).unwrap();
+        let (lo, hi) = (0.5 / 3.767, 1.0 - 2.2 / 3.767);
+        for (got, want) in p.iter().zip([lo + 0.25 * (hi - lo), lo + 0.75 * (hi - lo)]) {
+            assert!((got - want).abs() < 1e-3, "{p:?}");
+        }
+        // The kick (1.533 s) is too short for one.
+        let err = push_phases(&kick, 0.2, 4).unwrap_err().to_string();
+        assert!(err.contains("needs 2.70 s"), "{err}");
     }
 }

@@ -144,6 +144,7 @@ impl Session {
         };
         let model = Arc::new(model);
         let env = ImitationEnv::new(Arc::clone(&model), 0)?;
+        let watch = follow::Watch::of(&source);
         let mut s = Self {
             obs: vec![0.0; model.obs_dim()],
             action: vec![0.0; model.act_dim()],
@@ -158,7 +159,7 @@ impl Session {
             metrics,
             metrics_problem,
             rng: Pcg64Mcg::seed_from_u64(7),
-            watch: follow::Watch::default(),
+            watch,
             model,
             clip_path,
         };

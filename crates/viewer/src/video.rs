@@ -16,6 +16,9 @@ use crate::figure::{FigureSpec, snapshot};
 use crate::gpu::headless::OffscreenUi;
 use crate::session::Session;
 
+/// The fastest frame rate a GIF plays at: 2 hundredths of a second per frame.
+pub const MAX_GIF_FPS: f64 = 50.0;
+
 /// The container a video is written in, from its file name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VideoFormat {
@@ -262,6 +265,17 @@ pub fn render_video(
             "--video-secs must be positive and --video-fps from above 0 to 240",
         ));
     }
+    if format == VideoFormat::Gif && spec.fps > MAX_GIF_FPS {
+        return Err(write_err(
+            out,
+            format!(
+                "--video-fps {}: a GIF's frame delays are whole hundredths of a second and \
+                 browsers slow delays under 2 to 10, so a GIF plays at most {MAX_GIF_FPS} fps \
+                 (write an .mp4 for more)",
+                spec.fps
+            ),
+        ));
+    }
     let [w, h] = spec.figure.size_px;
     let rows = sessions.len().max(1) as u32;
     let mut cameras: Vec<OrbitCamera> = sessions
@@ -282,7 +296,10 @@ pub fn render_video(
                 s.step();
             }
             camera.follow_root(s.root_m());
-            let img = snapshot(ui, s, camera, &spec.figure)?;
+            let img = match snapshot(ui, s, camera, &spec.figure) {
+                Ok(img) => img,
+                Err(e) => return Err(sink.abort(out, e)),
+            };
             image::imageops::replace(&mut canvas, &img, 0, i64::from(row as u32 * h));
         }
         if let Err(e) = sink.push(&canvas, spec.fps) {

@@ -1,8 +1,9 @@
 //! Following a training in progress: a session opened on a run folder's latest checkpoint
 //! notices when the trainer replaces the checkpoint or appends to the learning curve and
 //! loads the new ones in place (the character keeps moving; the new policy takes over at the
-//! next step). The trainer writes both files atomically (a temporary file, then a rename),
-//! so a file seen here is always whole.
+//! next step). The trainer writes checkpoints atomically (a temporary file, then a rename),
+//! so a checkpoint seen here is whole; it appends to metrics.jsonl line by line, so the
+//! curve is re-read only when the file ends with a complete line.
 
 use std::path::Path;
 use std::time::SystemTime;
@@ -11,21 +12,39 @@ use super::{Driver, Session, check_fits};
 use crate::error::Result;
 use crate::source::{Source, read_metrics};
 
-/// A file's identity for change detection: modification time and length.
+/// A file's identity for change detection: modification time, length and (on Unix) inode.
+/// Checkpoints of one network are all the same length, and a rename onto the name always
+/// brings a new inode, so a replaced checkpoint is seen even within the clock's resolution.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub(super) struct Stamp {
     modified: Option<SystemTime>,
     len: u64,
+    inode: u64,
 }
 
 impl Stamp {
     pub(super) fn of(path: &Path) -> Option<Self> {
         let m = std::fs::metadata(path).ok()?;
+        #[cfg(unix)]
+        let inode = std::os::unix::fs::MetadataExt::ino(&m);
+        #[cfg(not(unix))]
+        let inode = 0;
         Some(Self {
             modified: m.modified().ok(),
             len: m.len(),
+            inode,
         })
     }
+}
+
+/// Whether the file ends with a newline (a line being appended is not complete yet).
+fn ends_with_newline(path: &Path) -> bool {
+    use std::io::{Read as _, Seek as _, SeekFrom};
+    let Ok(mut f) = std::fs::File::open(path) else {
+        return false;
+    };
+    let mut last = [0u8; 1];
+    f.seek(SeekFrom::End(-1)).is_ok() && f.read_exact(&mut last).is_ok() && last[0] == b'\n'
 }
 
 /// What [`Session::follow`] found.
@@ -42,6 +61,22 @@ pub struct Followed {
 pub(super) struct Watch {
     pub(super) checkpoint: Option<Stamp>,
     pub(super) metrics: Option<Stamp>,
+}
+
+impl Watch {
+    /// The files of `source` as they are now (what a session opened on it has loaded).
+    pub(super) fn of(source: &Source) -> Self {
+        match source {
+            Source::Run {
+                run_dir,
+                checkpoint,
+            } => Self {
+                checkpoint: Stamp::of(checkpoint),
+                metrics: Stamp::of(&runspec::RunFolder::new(run_dir.as_path()).metrics()),
+            },
+            Source::Clip { .. } => Self::default(),
+        }
+    }
 }
 
 impl Session {
@@ -66,8 +101,9 @@ impl Session {
     }
 
     /// Checks the run folder once: loads a replaced latest checkpoint (keeping the episode
-    /// going) and re-reads a grown learning curve. A checkpoint that does not fit the run's
-    /// environment is an error and the old policy stays.
+    /// going) and re-reads a grown learning curve. A checkpoint that cannot be loaded or does
+    /// not fit the run's environment is an error (once: the same file is not tried again)
+    /// and the old policy stays.
     pub fn follow(&mut self) -> Result<Followed> {
         let mut out = Followed::default();
         if !self.follows_training() {
@@ -84,16 +120,16 @@ impl Session {
         let metrics_path = runspec::RunFolder::new(run_dir.as_path()).metrics();
         let ck_stamp = Stamp::of(&checkpoint);
         if ck_stamp.is_some() && ck_stamp != self.watch.checkpoint {
+            self.watch.checkpoint = ck_stamp;
             let policy = policy::Policy::load(&checkpoint)?;
             check_fits(&policy, &self.model, &checkpoint)?;
-            self.watch.checkpoint = ck_stamp;
             if let Driver::Policy(p) = &mut self.driver {
                 **p = policy;
             }
             out.checkpoint = true;
         }
         let m_stamp = Stamp::of(&metrics_path);
-        if m_stamp != self.watch.metrics {
+        if m_stamp != self.watch.metrics && ends_with_newline(&metrics_path) {
             self.watch.metrics = m_stamp;
             let (metrics, problem) = read_metrics(&run_dir);
             self.metrics = metrics;
@@ -171,15 +207,26 @@ mod tests {
             .last()
             .map(str::to_owned)
             .unwrap_or_default();
+        // Half a line appended first: the curve waits for the rest.
         let mut text = std::fs::read_to_string(&metrics).unwrap_or_else(|e| panic!("{e}"));
-        text.push_str(&last);
+        text.push_str(&last[..last.len() / 2]);
+        std::fs::write(&metrics, &text).unwrap_or_else(|e| panic!("{e}"));
+        let got = s.follow().unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(
+            got,
+            Followed {
+                checkpoint: true,
+                metrics: false
+            }
+        );
+        text.push_str(&last[last.len() / 2..]);
         text.push('\n');
         std::fs::write(&metrics, text).unwrap_or_else(|e| panic!("{e}"));
         let got = s.follow().unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(
             got,
             Followed {
-                checkpoint: true,
+                checkpoint: false,
                 metrics: true
             }
         );
