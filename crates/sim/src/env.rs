@@ -154,6 +154,10 @@ pub struct ImitationEnv {
     push: Option<Push>,
 }
 
+/// A push counts as survived when no fall follows within this many seconds of it (the
+/// viewer's push counter and `trainer eval --push-test`; DeepMimic's paper does not say).
+pub const PUSH_SURVIVAL_SECS: f64 = 2.0;
+
 /// An external push: a constant force on one body's centre for a while.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Push {
@@ -409,6 +413,13 @@ impl ImitationEnv {
             // Whole physics steps: 0.1 s at 240 Hz is exactly 24.
             remaining_steps: (duration_secs.max(0.0) * self.model.sim.sim_hz).round() as u32,
         });
+    }
+
+    /// [`ImitationEnv::push`] with the force given in the character's heading frame now (x
+    /// forward, y up, z right; the root's rotation about the vertical only).
+    pub fn push_heading(&mut self, body: usize, force_heading_n: Vec3, duration_secs: f64) {
+        let heading = motion::math::heading_rot(self.state.root_rot());
+        self.push(body, heading * force_heading_n, duration_secs);
     }
 
     /// The push in progress, if any.

@@ -30,7 +30,7 @@ pub use config::{
     ActionEncoding, ActionMode, BodyOverride, EpisodeConfig, PdMethod, PhysicsTuning, RewardConfig,
     RewardFormula, RewardTermValues, SimConfig,
 };
-pub use env::{EnvCounters, EnvModel, ImitationEnv, Push, StepInfo};
+pub use env::{EnvCounters, EnvModel, ImitationEnv, PUSH_SURVIVAL_SECS, Push, StepInfo};
 pub use error::{Error, Result};
 pub use pd::JointTarget;
 pub use reward::{RewardModel, RewardTerms};

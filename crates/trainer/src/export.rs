@@ -176,8 +176,7 @@ fn record(run: &mut RunPolicy, args: &Args, steps_per_frame: u64) -> Result<Reco
     loop {
         let t = env.elapsed_secs();
         if let Some(p) = pending.next_if(|p| p.at_secs <= t + 1e-9) {
-            let heading = motion::math::heading_rot(env.state().root_rot());
-            env.push(p.body, heading * p.force_heading_n, p.secs);
+            env.push_heading(p.body, p.force_heading_n, p.secs);
         }
         run.act_rows(&obs, 1, &mut action);
         let frames_before = rec.poses.len();

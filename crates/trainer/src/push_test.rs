@@ -22,7 +22,7 @@ use sim::{Done, EnvModel, ImitationEnv};
 /// Seconds of the policy's own motion before the push.
 pub const SETTLE_SECS: f64 = 0.5;
 /// Seconds after the push's end that the character must stay up.
-pub const SURVIVE_SECS: f64 = 2.0;
+pub const SURVIVE_SECS: f64 = sim::PUSH_SURVIVAL_SECS;
 /// Upper end of the bisection (N): about 15 times DeepMimic's walk figures.
 pub const MAX_FORCE_N: f64 = 4000.0;
 /// The bisection stops when the bracket is this narrow (N).
@@ -146,8 +146,7 @@ fn survives(
     let mut pushed = false;
     while env.elapsed_secs() < end_secs - 1e-9 {
         if !pushed && env.elapsed_secs() >= SETTLE_SECS - 1e-9 {
-            let heading = motion::math::heading_rot(env.state().root_rot());
-            env.push(cfg.body, heading * dir * force_n as f32, cfg.push_secs);
+            env.push_heading(cfg.body, dir * force_n as f32, cfg.push_secs);
             pushed = true;
         }
         policy.act(&obs, &mut action);

@@ -21,8 +21,9 @@ pub use follow::Followed;
 /// Seconds of value and reward history kept for the plots.
 pub const HISTORY_SECS: f64 = 10.0;
 
-/// A survived push: no fall within this many seconds after it.
-pub const PUSH_SURVIVAL_SECS: f64 = 2.0;
+// A survived push: no fall within this many seconds after it (sim's rule, shared with the
+// push test).
+pub use sim::PUSH_SURVIVAL_SECS;
 
 /// One control step's record.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
