@@ -5,11 +5,13 @@ For each row: the study's samples and NR; ours: samples and wall-clock of the sh
 checkpoint (the last line of metrics.jsonl), NR of `trainer eval` (eval.json: 32 episodes,
 seed 12345), the samples and wall-clock at which the training's own test phase first
 reached the study's NR (the walk: 0.9), success rate and MPJPE. A row not shipped yet is
-listed as such.
+listed as such, or, when its run is committed in progress beside STUDY_DIR (data/progress),
+as in training with its samples so far, its budget and its last test.
 
 Usage: scripts/study_table.py [STUDY_DIR]   (default data/study)
 """
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -32,6 +34,20 @@ def minutes(secs):
     return f"{secs / 60:.0f} min" if secs >= 600 else f"{secs / 60:.1f} min"
 
 
+def in_progress(folder):
+    """'in training (...)' for a run committed in progress, else 'not yet trained'."""
+    metrics = folder / "metrics.jsonl"
+    if not metrics.is_file():
+        return "not yet trained"
+    lines = [json.loads(l) for l in metrics.read_text().splitlines() if l]
+    budget = re.search(r"^max_samples = (\d+)", (folder / "config.toml").read_text(), re.M)
+    of = f" of {millions(int(budget.group(1)))}" if budget else ""
+    nr = lines[-1].get("normalized_return") if lines else None
+    test = f", last test NR {nr:.3f}" if nr is not None else ""
+    done = millions(lines[-1]["samples"]) if lines else "0 M"
+    return f"in training ({folder.as_posix()}: {done}{of} samples{test})"
+
+
 def row_line(study, row, label, study_samples, target):
     folder = study / row
     study_col = (
@@ -41,7 +57,7 @@ def row_line(study, row, label, study_samples, target):
     )
     cmd = f"`scripts/study.sh {row}`"
     if not (folder / "eval.json").is_file():
-        return f"| {label} | {study_col} | not yet trained | | | | | {cmd} |"
+        return f"| {label} | {study_col} | {in_progress(study.parent / 'progress' / row)} | | | | | {cmd} |"
     ev = json.loads((folder / "eval.json").read_text())
     lines = [json.loads(l) for l in (folder / "metrics.jsonl").read_text().splitlines() if l]
     last = lines[-1]

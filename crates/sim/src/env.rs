@@ -118,6 +118,9 @@ pub struct StepInfo {
     pub reward: RewardTerms,
     /// Whether and how the episode ended.
     pub done: Done,
+    /// The episode failed only because a body strayed beyond the pose-termination distance
+    /// (`[episode] pose_termination_m`): no fall contact, still inside the ground's bounds.
+    pub pose_terminated: bool,
 }
 
 /// Counters over the environment's life.
@@ -395,7 +398,14 @@ impl ImitationEnv {
         } else {
             self.write_obs(obs_out);
         }
-        StepInfo { reward, done }
+        StepInfo {
+            reward,
+            done,
+            pose_terminated: done == Done::Fail
+                && o.pose_too_far
+                && !o.fall_contact
+                && !o.out_of_bounds,
+        }
     }
 
     fn write_obs(&self, out: &mut [f32]) {

@@ -59,6 +59,7 @@ fn head_on_the_ground_is_a_fall() {
         }
     };
     assert_eq!(info.done, Done::Fail, "after {steps} steps");
+    assert!(!info.pose_terminated, "a fall is not a pose termination");
     assert!(
         steps <= 5,
         "the head should touch within a few steps, took {steps}"
@@ -188,7 +189,16 @@ fn pose_termination_fails_a_drifting_character_from_the_second_step() {
         env.reset(&mut obs);
         let mut dones = Vec::new();
         for _ in 0..25 {
-            let d = env.step(&action, &mut obs).done;
+            let info = env.step(&action, &mut obs);
+            let d = info.done;
+            // The flag marks exactly the failures of this test: nothing here touches the
+            // ground with a fall-contact body.
+            assert_eq!(
+                info.pose_terminated,
+                d == Done::Fail,
+                "step {}",
+                dones.len()
+            );
             dones.push(d);
             if d != Done::Running {
                 break;

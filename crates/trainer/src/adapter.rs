@@ -46,8 +46,10 @@ pub struct StepStats {
     pub terms: [f64; 5],
     /// Steps summed.
     pub steps: u64,
-    /// Episodes that ended in a fall.
+    /// Episodes that ended in a fall (pose terminations included).
     pub falls: u64,
+    /// Of those, the episodes ended only by the pose-termination distance.
+    pub pose_terminations: u64,
     /// Episodes that ended at the time limit.
     pub time_limits: u64,
     /// Episodes that ended as a success.
@@ -90,7 +92,7 @@ impl SimEnvs {
 
 impl StepStats {
     /// The statistics as numbers, for summing over ranks.
-    pub fn to_sums(self) -> [f64; 10] {
+    pub fn to_sums(self) -> [f64; 11] {
         let [a, b, c, d, e] = self.terms;
         [
             a,
@@ -103,11 +105,12 @@ impl StepStats {
             self.time_limits as f64,
             self.successes as f64,
             self.invalid as f64,
+            self.pose_terminations as f64,
         ]
     }
 
     /// The inverse of [`StepStats::to_sums`].
-    pub fn from_sums(s: [f64; 10]) -> Self {
+    pub fn from_sums(s: [f64; 11]) -> Self {
         Self {
             terms: [s[0], s[1], s[2], s[3], s[4]],
             steps: s[5] as u64,
@@ -115,6 +118,7 @@ impl StepStats {
             time_limits: s[7] as u64,
             successes: s[8] as u64,
             invalid: s[9] as u64,
+            pose_terminations: s[10] as u64,
         }
     }
 }
@@ -158,9 +162,38 @@ impl ppo::Env for SimEnvs {
                 Done::Invalid => self.stats.invalid += 1,
                 Done::Running => {}
             }
+            if info.pose_terminated {
+                self.stats.pose_terminations += 1;
+            }
         }
     }
     fn final_obs(&self) -> &[f32] {
         self.venv.final_obs()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::StepStats;
+
+    #[test]
+    fn stats_survive_the_sums_of_the_ranks() {
+        // Distinct values in every field: a swapped or dropped index shows.
+        let s = StepStats {
+            terms: [1.0, 2.0, 3.0, 4.0, 5.0],
+            steps: 6,
+            falls: 7,
+            time_limits: 8,
+            successes: 9,
+            invalid: 10,
+            pose_terminations: 11,
+        };
+        let back = StepStats::from_sums(s.to_sums());
+        assert_eq!(back.terms, s.terms);
+        assert_eq!(
+            (back.steps, back.falls, back.time_limits, back.successes),
+            (6, 7, 8, 9)
+        );
+        assert_eq!((back.invalid, back.pose_terminations), (10, 11));
     }
 }

@@ -24,6 +24,12 @@ pub struct Args {
     /// Seed of the episodes' start times. Default 12345.
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
+    /// Keep the training's pose termination (`[episode] pose_termination_m`) in the test
+    /// episodes, which otherwise end only by falls: an episode also ends when a body strays
+    /// that far from the reference. A diagnostic of why training episodes end early; the
+    /// report's falls then count those ends too.
+    #[arg(long, conflicts_with = "push_test")]
+    pub pose_termination: bool,
     /// Instead of the test protocol, find the largest push the policy survives in each
     /// direction (forward, backward, left, right; DeepMimic's protocol: 0.2 s on the
     /// pelvis), by bisection over several push phases; a table, or JSON with --json.
@@ -79,7 +85,22 @@ pub fn run(args: &Args) -> Result<()> {
     if args.push_test {
         return push_test(args, &run);
     }
-    let model = evaluate::test_model(&run.model, run.cfg.train.test_episode_secs)?;
+    let mut model = evaluate::test_model(&run.model, run.cfg.train.test_episode_secs)?;
+    if args.pose_termination {
+        let pose_termination_m = run.model.episode.pose_termination_m;
+        if pose_termination_m <= 0.0 {
+            anyhow::bail!(
+                "--pose-termination: the run of {} has [episode] pose_termination_m = 0 (off): \
+                 its training episodes end only by falls, as the test's do",
+                run.checkpoint.display()
+            );
+        }
+        let episode = sim::EpisodeConfig {
+            pose_termination_m,
+            ..model.episode.clone()
+        };
+        model = Arc::new(model.with_episode(episode)?);
+    }
     let (cfg, ck_path) = (run.cfg.clone(), run.checkpoint.clone());
     let mut act = |obs: &[f32], rows: usize, out: &mut [f32]| run.act_rows(obs, rows, out);
     let episodes = args.episodes.unwrap_or(cfg.train.test_episodes).max(1);

@@ -53,6 +53,7 @@ fn smoke_run_writes_a_complete_run_folder() {
             "samples_per_s",
             "normalized_return",
             "fall_rate",
+            "pose_termination_rate",
             "reward_pose",
             "reward_com",
             "actor_loss",
@@ -112,7 +113,31 @@ fn smoke_run_writes_a_complete_run_folder() {
     ] {
         assert!(v[key].is_number(), "{key} missing: {out}");
     }
+    // smoke.toml trains without pose termination: there is none to keep, and eval says so.
+    let (ok, _, err) = trainer(&["eval", run.to_str().unwrap(), "--pose-termination"]);
+    assert!(!ok && err.contains("pose_termination_m = 0"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn eval_keeps_the_training_pose_termination_on_request() {
+    // The shipped jump hop trained with pose_termination_m = 1 and lags its clip, which
+    // floats forward 0.95 m/s at heights no hop reaches: kept in the test, the 1 m limit ends
+    // its episodes sooner (measured session 11, 32 episodes: 79.7 steps without, 58.8 with).
+    let row = repo().join("data/study/jump_hop");
+    let len = |extra: &[&str]| -> f64 {
+        let mut args = vec!["eval", row.to_str().unwrap(), "--episodes", "4", "--json"];
+        args.extend_from_slice(extra);
+        let (ok, out, err) = trainer(&args);
+        assert!(ok, "{out}\n{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        v["episode_len_mean"].as_f64().unwrap()
+    };
+    let (test, kept) = (len(&[]), len(&["--pose-termination"]));
+    assert!(
+        kept < test,
+        "with the pose termination {kept} steps, without {test}"
+    );
 }
 
 #[test]
