@@ -40,7 +40,9 @@ def in_progress(folder):
     if not metrics.is_file():
         return "not yet trained"
     lines = [json.loads(l) for l in metrics.read_text().splitlines() if l]
-    budget = re.search(r"^max_samples = (\d+)", (folder / "config.toml").read_text(), re.M)
+    config = folder / "config.toml"
+    text = config.read_text() if config.is_file() else ""
+    budget = re.search(r"^max_samples = (\d+)", text, re.M)
     of = f" of {millions(int(budget.group(1)))}" if budget else ""
     nr = lines[-1].get("normalized_return") if lines else None
     test = f", last test NR {nr:.3f}" if nr is not None else ""

@@ -45,9 +45,10 @@ pub struct MetricsRow {
     #[serde(default, deserialize_with = "nan_if_null")]
     pub fall_rate: f64,
     /// Pose terminations among the episode ends of this iteration (a part of `fall_rate`:
-    /// episodes ended only because a body strayed beyond `[episode] pose_termination_m`).
-    #[serde(default, deserialize_with = "nan_if_null")]
-    pub pose_termination_rate: f64,
+    /// episodes ended only because a body strayed beyond `[episode] pose_termination_m`);
+    /// `None` in rows of runs trained before it was recorded (session 11).
+    #[serde(default)]
+    pub pose_termination_rate: Option<f64>,
     /// Episodes that exploded (left out of the batch).
     #[serde(default)]
     pub invalid_episodes: u64,

@@ -401,10 +401,7 @@ impl ImitationEnv {
         StepInfo {
             reward,
             done,
-            pose_terminated: done == Done::Fail
-                && o.pose_too_far
-                && !o.fall_contact
-                && !o.out_of_bounds,
+            pose_terminated: termination::ended_by_pose_limit(&o),
         }
     }
 

@@ -81,6 +81,12 @@ pub fn check(o: &StepObservation) -> Done {
     }
 }
 
+/// The episode failed only because a body strayed beyond the pose-termination distance: a
+/// [`Done::Fail`] with no fall contact and the root inside the ground's bounds.
+pub fn ended_by_pose_limit(o: &StepObservation) -> bool {
+    check(o) == Done::Fail && o.pose_too_far && !o.fall_contact && !o.out_of_bounds
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -130,5 +136,42 @@ mod tests {
             Done::Success
         );
         assert!(Done::Fail.is_terminal() && !Done::TimeLimit.is_terminal());
+    }
+
+    #[test]
+    fn a_pose_limit_end_is_one_nothing_else_caused() {
+        let far = StepObservation {
+            pose_too_far: true,
+            ..base()
+        };
+        assert_eq!(check(&far), Done::Fail);
+        assert!(ended_by_pose_limit(&far));
+        // A finished non-looping clip strays too: the fail outranks the success.
+        assert!(ended_by_pose_limit(&StepObservation {
+            clip_finished: true,
+            ..far
+        }));
+        // A fall, leaving the ground or an explosion in the same step is that, not the limit.
+        for other in [
+            StepObservation {
+                fall_contact: true,
+                ..far
+            },
+            StepObservation {
+                out_of_bounds: true,
+                ..far
+            },
+            StepObservation {
+                valid: false,
+                ..far
+            },
+        ] {
+            assert!(!ended_by_pose_limit(&other), "{other:?}");
+        }
+        assert!(!ended_by_pose_limit(&base()));
+        assert!(!ended_by_pose_limit(&StepObservation {
+            fall_contact: true,
+            ..base()
+        }));
     }
 }

@@ -25,9 +25,10 @@ pub struct Args {
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
     /// Keep the training's pose termination (`[episode] pose_termination_m`) in the test
-    /// episodes, which otherwise end only by falls: an episode also ends when a body strays
-    /// that far from the reference. A diagnostic of why training episodes end early; the
-    /// report's falls then count those ends too.
+    /// episodes, which otherwise fail only by falls: an episode also fails when a body
+    /// strays that far from the reference. A diagnostic of why training episodes end early
+    /// (without the exploration noise); the report's falls count those ends too, and
+    /// pose_terminations says how many of them the limit caused.
     #[arg(long, conflicts_with = "push_test")]
     pub pose_termination: bool,
     /// Instead of the test protocol, find the largest push the policy survives in each
@@ -90,16 +91,15 @@ pub fn run(args: &Args) -> Result<()> {
         let pose_termination_m = run.model.episode.pose_termination_m;
         if pose_termination_m <= 0.0 {
             anyhow::bail!(
-                "--pose-termination: the run of {} has [episode] pose_termination_m = 0 (off): \
-                 its training episodes end only by falls, as the test's do",
-                run.checkpoint.display()
+                "--pose-termination: {} has [episode] pose_termination_m = 0 (off): the run's \
+                 training episodes fail only by falls, as the test's do; nothing to keep",
+                run.config.display()
             );
         }
-        let episode = sim::EpisodeConfig {
+        model = run.model_with(sim::EpisodeConfig {
             pose_termination_m,
             ..model.episode.clone()
-        };
-        model = Arc::new(model.with_episode(episode)?);
+        })?;
     }
     let (cfg, ck_path) = (run.cfg.clone(), run.checkpoint.clone());
     let mut act = |obs: &[f32], rows: usize, out: &mut [f32]| run.act_rows(obs, rows, out);
@@ -124,6 +124,12 @@ pub fn run(args: &Args) -> Result<()> {
             "falls              {}  ({} of them invalid: the simulation blew up)",
             report.falls, report.invalid_episodes
         );
+        if report.pose_termination_m > 0.0 {
+            println!(
+                "  pose limit       {} of the falls: a body more than {} m from the reference",
+                report.pose_terminations, report.pose_termination_m
+            );
+        }
         println!(
             "success rate       {:.3}  (no fall, mean body distance <= 0.5 m throughout)",
             report.success_rate

@@ -24,6 +24,13 @@ pub struct EvalReport {
     /// Episodes whose simulation became invalid (non-finite state or exploded velocities):
     /// counted as falls, and here on their own.
     pub invalid_episodes: usize,
+    /// The pose limit the episodes ran with (m; `[episode] pose_termination_m`): 0, none,
+    /// in the test protocol; the training's with `trainer eval --pose-termination`.
+    #[serde(default)]
+    pub pose_termination_m: f32,
+    /// Of the falls, the episodes that only the pose limit ended.
+    #[serde(default)]
+    pub pose_terminations: usize,
     /// Fraction of episodes that neither fell nor strayed: mean body distance to the
     /// reference ≤ 0.5 m at every step (the PHC/UHC rule).
     pub success_rate: f64,
@@ -106,6 +113,7 @@ pub fn evaluate_part(
     let mut len = vec![0usize; n];
     let mut fell = vec![false; n];
     let mut invalid = vec![false; n];
+    let mut pose_ended = vec![false; n];
     let mut strayed = vec![false; n];
     let c = &model.character;
     let mut tally = Tally::new(c, model.control_dt_secs());
@@ -134,6 +142,7 @@ pub fn evaluate_part(
                 active[i] = false;
                 fell[i] = matches!(info.done, Done::Fail | Done::Invalid);
                 invalid[i] = info.done == Done::Invalid;
+                pose_ended[i] = info.pose_terminated;
             }
         }
     }
@@ -146,6 +155,7 @@ pub fn evaluate_part(
         len: len.iter().sum::<usize>() as f64,
         falls: count(&fell),
         invalid: count(&invalid),
+        pose_terminations: count(&pose_ended),
         successes: fell
             .iter()
             .zip(&strayed)
@@ -176,6 +186,8 @@ pub struct EvalSums {
     pub falls: f64,
     /// Invalid episodes.
     pub invalid: f64,
+    /// Episodes that only the pose limit ended.
+    pub pose_terminations: f64,
     /// Episodes that neither fell nor strayed.
     pub successes: f64,
     /// Per episode, the root's highest point above standing (m).
@@ -214,6 +226,7 @@ impl EvalSums {
             self.lateral_sq_m2,
             self.flight_samples,
             self.flight_airborne,
+            self.pose_terminations,
         ]
     }
 
@@ -235,6 +248,7 @@ impl EvalSums {
             lateral_sq_m2: g(11),
             flight_samples: g(12),
             flight_airborne: g(13),
+            pose_terminations: g(14),
         }
     }
 
@@ -260,6 +274,8 @@ impl EvalSums {
             episode_len_mean: self.len / k,
             falls: self.falls as usize,
             invalid_episodes: self.invalid as usize,
+            pose_termination_m: model.episode.pose_termination_m,
+            pose_terminations: self.pose_terminations as usize,
             success_rate: self.successes / k,
             mpjpe_mm: 1000.0 * self.mpjpe_m / err_n,
             mpjpe_local_mm: 1000.0 * self.mpjpe_local_m / err_n,

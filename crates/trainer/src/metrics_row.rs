@@ -71,7 +71,7 @@ pub fn build(state: &TrainerState, it: &Iteration, test_secs: f64, traffic: Traf
         tested: test_secs > 0.0,
         episode_len_mean: it.episode_len,
         fall_rate: stats.falls as f64 / ends as f64,
-        pose_termination_rate: stats.pose_terminations as f64 / ends as f64,
+        pose_termination_rate: Some(stats.pose_terminations as f64 / ends as f64),
         invalid_episodes: stats.invalid,
         reward_pose: term(0),
         reward_vel: term(1),

@@ -15,6 +15,8 @@ use crate::config::RunConfig;
 pub struct RunPolicy {
     /// The run's configuration (its config.toml).
     pub cfg: RunConfig,
+    /// That config.toml.
+    pub config: PathBuf,
     /// The run's own environment model (training episodes).
     pub model: Arc<EnvModel>,
     /// The checkpoint's policy (deterministic: the Gaussian's mean).
@@ -69,6 +71,7 @@ impl RunPolicy {
         );
         Ok(Self {
             cfg,
+            config,
             model: Arc::new(model),
             policy,
             checkpoint,

@@ -120,23 +120,59 @@ fn smoke_run_writes_a_complete_run_folder() {
 }
 
 #[test]
+fn pose_terminations_are_counted_in_the_metrics() {
+    let Some((dir, cfg)) = smoke("smoke_pose_limit", 96) else {
+        return;
+    };
+    // A 5 cm limit: an untrained policy's bodies stray that far within a few steps, long
+    // before anything falls (smoke.toml starts on the walk's standing frames).
+    let (ok, out, err) = trainer(&[
+        cfg.to_str().unwrap(),
+        "--set",
+        "episode.pose_termination_m=0.05",
+    ]);
+    assert!(ok, "{out}\n{err}");
+    let m = metrics(&dir.join("runs/smoke"));
+    let mut seen = 0.0;
+    for line in &m {
+        let (pose, fall) = (
+            line["pose_termination_rate"].as_f64().unwrap(),
+            line["fall_rate"].as_f64().unwrap(),
+        );
+        assert!((0.0..=fall).contains(&pose), "{line}");
+        seen += pose;
+    }
+    assert!(seen > 0.0, "no pose terminations counted: {m:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn eval_keeps_the_training_pose_termination_on_request() {
     // The shipped jump hop trained with pose_termination_m = 1 and lags its clip, which
     // floats forward 0.95 m/s at heights no hop reaches: kept in the test, the 1 m limit ends
-    // its episodes sooner (measured session 11, 32 episodes: 79.7 steps without, 58.8 with).
+    // its episodes sooner (measured session 11, the 32 episodes of seed 12345: 79.7 steps
+    // without, 58.8 with).
     let row = repo().join("data/study/jump_hop");
-    let len = |extra: &[&str]| -> f64 {
-        let mut args = vec!["eval", row.to_str().unwrap(), "--episodes", "4", "--json"];
+    let eval = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec!["eval", row.to_str().unwrap(), "--json"];
         args.extend_from_slice(extra);
         let (ok, out, err) = trainer(&args);
         assert!(ok, "{out}\n{err}");
-        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-        v["episode_len_mean"].as_f64().unwrap()
+        serde_json::from_str(&out).unwrap()
     };
-    let (test, kept) = (len(&[]), len(&["--pose-termination"]));
+    let (test, kept) = (eval(&[]), eval(&["--pose-termination"]));
+    let len = |v: &serde_json::Value| v["episode_len_mean"].as_f64().unwrap();
     assert!(
-        kept < test,
-        "with the pose termination {kept} steps, without {test}"
+        len(&kept) < len(&test),
+        "with the limit {kept}, without {test}"
+    );
+    assert_eq!(test["pose_termination_m"], 0.0);
+    assert_eq!(test["pose_terminations"], 0);
+    assert_eq!(kept["pose_termination_m"], 1.0);
+    let ended = kept["pose_terminations"].as_u64().unwrap();
+    assert!(
+        ended > 0 && ended <= kept["falls"].as_u64().unwrap(),
+        "{kept}"
     );
 }
 
