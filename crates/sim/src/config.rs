@@ -268,6 +268,11 @@ pub struct EpisodeConfig {
     /// Re-sync the reference root's x and z to the character's at each new clip cycle
     /// (DeepMimic `--sync_char_root_pos true`). Default true.
     pub sync_root_each_cycle: bool,
+    /// Re-sync the reference's heading to the character's at each new clip cycle: the rest
+    /// of the cycle is turned about the vertical through the reference's root (DeepMimic
+    /// `--sync_char_root_rot true`, which the study's jump-hop arguments set; DeepMimic's own
+    /// argument files leave it false). Default false.
+    pub sync_heading_each_cycle: bool,
     /// Bodies are lifted so that the lowest point is this far above the ground at the start
     /// (m). Default 0.001 (DeepMimic).
     pub start_clearance_m: f32,
@@ -288,6 +293,7 @@ impl Default for EpisodeConfig {
             random_start: true,
             start_time_secs: 0.0,
             sync_root_each_cycle: true,
+            sync_heading_each_cycle: false,
             start_clearance_m: 0.001,
             hold_end_secs: 0.0,
             pose_termination_m: 0.0,

@@ -24,7 +24,7 @@ use crate::config::{ActionMode, EpisodeConfig, RewardConfig, SimConfig};
 use crate::error::{Error, Result};
 use crate::obs;
 use crate::pd::JointTarget;
-use crate::reference::Reference;
+use crate::reference::{CycleSync, Reference};
 use crate::reward::{RewardModel, RewardTerms};
 use crate::state::CharState;
 use crate::termination::{self, Done, StepObservation};
@@ -347,8 +347,12 @@ impl ImitationEnv {
             c,
             &m.clip,
             t_ref,
-            m.episode.sync_root_each_cycle,
+            CycleSync {
+                root: m.episode.sync_root_each_cycle,
+                heading: m.episode.sync_heading_each_cycle,
+            },
             self.state.root_pos_m(),
+            self.state.root_rot(),
         );
 
         let valid = action_finite
