@@ -25,23 +25,50 @@ fn sim_root() -> (Vec3, Quat) {
     )
 }
 
-#[test]
-fn heading_sync_turns_the_rest_of_the_cycle() {
-    let Some(clip) = common::clip("heading_sync_turns_the_rest_of_the_cycle", "walk") else {
-        return;
-    };
+/// A reference started just before the walk clip's end with `offset_m` and advanced just past
+/// it (a new cycle) beside the character of `sim_root`: the clip, the character, the
+/// reference, the time after the wrap and the character's root.
+fn synced_across_wrap(
+    test: &str,
+    heading: bool,
+    offset_m: Vec3,
+) -> Option<(
+    motion::MotionClip,
+    motion::Character,
+    Reference,
+    f64,
+    Vec3,
+    Quat,
+)> {
+    let clip = common::clip(test, "walk")?;
     let c = common::humanoid();
     let dur = clip.duration_secs();
     let sync = CycleSync {
         root: true,
-        heading: true,
+        heading,
     };
     let (sim_pos, sim_rot) = sim_root();
     let mut r = Reference::new(&c);
-    // A start lift of 5 cm, dropped by the re-sync.
-    r.start(&c, &clip, dur - 0.01, Vec3::new(0.4, 0.05, 0.2));
+    r.start(&c, &clip, dur - 0.01, offset_m);
     let t1 = dur + 0.02;
     r.advance(&c, &clip, t1, sync, sim_pos, sim_rot);
+    Some((clip, c, r, t1, sim_pos, sim_rot))
+}
+
+#[test]
+fn heading_sync_turns_the_rest_of_the_cycle() {
+    // A start lift of 5 cm, dropped by the re-sync.
+    let Some((clip, c, mut r, t1, sim_pos, sim_rot)) = synced_across_wrap(
+        "heading_sync_turns_the_rest_of_the_cycle",
+        true,
+        Vec3::new(0.4, 0.05, 0.2),
+    ) else {
+        return;
+    };
+    let sync = CycleSync {
+        root: true,
+        heading: true,
+    };
 
     let raw1 = clip.sample_pose(t1);
     let at_sync = r.pose().clone();
@@ -89,20 +116,17 @@ fn heading_sync_turns_the_rest_of_the_cycle() {
 
 #[test]
 fn without_heading_sync_the_clip_keeps_its_heading() {
-    let Some(clip) = common::clip("without_heading_sync_the_clip_keeps_its_heading", "walk") else {
+    let Some((clip, c, mut r, t1, sim_pos, sim_rot)) = synced_across_wrap(
+        "without_heading_sync_the_clip_keeps_its_heading",
+        false,
+        Vec3::ZERO,
+    ) else {
         return;
     };
-    let c = common::humanoid();
-    let dur = clip.duration_secs();
     let sync = CycleSync {
         root: true,
         heading: false,
     };
-    let (sim_pos, sim_rot) = sim_root();
-    let mut r = Reference::new(&c);
-    r.start(&c, &clip, dur - 0.01, Vec3::ZERO);
-    let t1 = dur + 0.02;
-    r.advance(&c, &clip, t1, sync, sim_pos, sim_rot);
     let raw1 = clip.sample_pose(t1);
     let at_sync = r.pose().clone();
     assert!(motion::math::quat_angle(at_sync.root_rot * raw1.root_rot.conjugate()) < 1e-6);
