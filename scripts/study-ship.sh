@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Copies what a study row ships from a run folder into data/study/<row>: config.toml,
 # metrics.jsonl, checkpoints/latest.safetensors, the checkpoints kept at the study's sample
-# counts (checkpoints/samples_*.safetensors), and eval.json (`trainer eval --json`, 32
-# episodes, seed 12345). The copy is a run folder that `trainer eval` and the viewer read.
+# counts (checkpoints/samples_*.safetensors), checkpoints/best.safetensors when there is one
+# (the highest return of the training's own test phases, whose start times differ from
+# eval's; a second policy to look at, not the row's), and eval.json (`trainer eval --json`
+# of latest, 32 episodes, seed 12345). The copy is a run folder that `trainer eval` and the
+# viewer read.
 #
 # Usage: scripts/study-ship.sh RUN_DIR DEST_DIR
 # Environment: TRAINER, a trainer binary to evaluate with (default: `cargo run --release`).
@@ -22,7 +25,7 @@ trap 'rm -rf "$tmp"' EXIT
 mkdir -p "$tmp/checkpoints"
 cp "$src/config.toml" "$src/metrics.jsonl" "$tmp/"
 cp "$src/checkpoints/latest.safetensors" "$tmp/checkpoints/"
-for f in "$src"/checkpoints/samples_*.safetensors; do
+for f in "$src"/checkpoints/samples_*.safetensors "$src"/checkpoints/best.safetensors; do
   [ -e "$f" ] && cp "$f" "$tmp/checkpoints/"
 done
 if [ -n "${TRAINER:-}" ]; then
