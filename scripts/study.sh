@@ -8,7 +8,8 @@
 #   Each row trains data/runs/<row>.toml into runs/<row>/ with the trainer's progress bar; a
 #   row whose folder exists is resumed (`trainer --resume`), so an interrupted study goes
 #   on where it stopped, and a finished row only re-evaluates and re-ships. On the 2-core
-#   development machine the rows take about 1, 2.2, 1.5, 1.1, 1.1 and 2.2 hours.
+#   development machine a row takes one to three hours (each row's wall-clock as trained
+#   there is in docs/STUDY.md, Table 1); the whole study most of a day.
 #   scripts/study.sh --figures   renders the figures from data/study only.
 # Environment: STUDY_RUNS (default runs) is where the run folders go.
 set -euo pipefail
