@@ -25,12 +25,12 @@ fn sim_root() -> (Vec3, Quat) {
     )
 }
 
-/// A reference started just before the walk clip's end with `offset_m` and advanced just past
-/// it (a new cycle) beside the character of `sim_root`: the clip, the character, the
-/// reference, the time after the wrap and the character's root.
+/// A reference started just before the walk clip's end with `offset_m` and advanced with
+/// `sync` just past it (a new cycle) beside the character of `sim_root`: the clip, the
+/// character, the reference, the time after the wrap and the character's root.
 fn synced_across_wrap(
     test: &str,
-    heading: bool,
+    sync: CycleSync,
     offset_m: Vec3,
 ) -> Option<(
     motion::MotionClip,
@@ -43,10 +43,6 @@ fn synced_across_wrap(
     let clip = common::clip(test, "walk")?;
     let c = common::humanoid();
     let dur = clip.duration_secs();
-    let sync = CycleSync {
-        root: true,
-        heading,
-    };
     let (sim_pos, sim_rot) = sim_root();
     let mut r = Reference::new(&c);
     r.start(&c, &clip, dur - 0.01, offset_m);
@@ -57,17 +53,17 @@ fn synced_across_wrap(
 
 #[test]
 fn heading_sync_turns_the_rest_of_the_cycle() {
-    // A start lift of 5 cm, dropped by the re-sync.
-    let Some((clip, c, mut r, t1, sim_pos, sim_rot)) = synced_across_wrap(
-        "heading_sync_turns_the_rest_of_the_cycle",
-        true,
-        Vec3::new(0.4, 0.05, 0.2),
-    ) else {
-        return;
-    };
     let sync = CycleSync {
         root: true,
         heading: true,
+    };
+    // A start lift of 5 cm, dropped by the re-sync.
+    let Some((clip, c, mut r, t1, sim_pos, sim_rot)) = synced_across_wrap(
+        "heading_sync_turns_the_rest_of_the_cycle",
+        sync,
+        Vec3::new(0.4, 0.05, 0.2),
+    ) else {
+        return;
     };
 
     let raw1 = clip.sample_pose(t1);
@@ -116,16 +112,16 @@ fn heading_sync_turns_the_rest_of_the_cycle() {
 
 #[test]
 fn without_heading_sync_the_clip_keeps_its_heading() {
-    let Some((clip, c, mut r, t1, sim_pos, sim_rot)) = synced_across_wrap(
-        "without_heading_sync_the_clip_keeps_its_heading",
-        false,
-        Vec3::ZERO,
-    ) else {
-        return;
-    };
     let sync = CycleSync {
         root: true,
         heading: false,
+    };
+    let Some((clip, c, mut r, t1, sim_pos, sim_rot)) = synced_across_wrap(
+        "without_heading_sync_the_clip_keeps_its_heading",
+        sync,
+        Vec3::ZERO,
+    ) else {
+        return;
     };
     let raw1 = clip.sample_pose(t1);
     let at_sync = r.pose().clone();
