@@ -54,7 +54,10 @@ sel() {
 
 run_early=$study/run/checkpoints/samples_2200000.safetensors
 heavy_early=$study/run_heavy_left_hip/checkpoints/samples_1300000.safetensors
-sel fig2 && figure fig2 "$run_early" --headless "$run_early" "${strip[@]}" --out "$out/fig2_run_2.2M.png"
+# Figure 2's policy (4 passes) stays up for 4.5 s from the clip's start, so its strip is
+# 0.5 s apart and ends at the fall.
+sel fig2 && figure fig2 "$run_early" --headless "$run_early" --every 0.5 --count 10 --width 320 --height 360 \
+  --out "$out/fig2_run_2.2M.png"
 sel fig3 && figure fig3 "$study/run" --headless "$study/run" "${strip[@]}" --out "$out/fig3_run_final.png"
 sel fig4 && figure fig4 "$heavy_early" --headless "$heavy_early" "${strip[@]}" --out "$out/fig4_heavy_hip_1.3M.png"
 sel fig5 && figure fig5 "$study/run_heavy_left_hip" --headless "$study/run_heavy_left_hip" "${strip[@]}" --out "$out/fig5_heavy_hip_final.png"
