@@ -23,8 +23,10 @@ study=${STUDY:-data/study}
 out=${OUT:-docs/study}
 [ -x "$viewer" ] || cargo build --release --locked -p viewer
 mkdir -p "$out"
-# 8 snapshots, 0.4 s apart: about four strides of the run.
-strip=(--every 0.4 --count 8 --width 320 --height 360)
+# Every snapshot is 320 x 360 px; the default strip is 8 snapshots 0.4 s apart, about four
+# strides of the run.
+size=(--width 320 --height 360)
+strip=(--every 0.4 --count 8 "${size[@]}")
 
 figure() {
   local name=$1; shift
@@ -56,7 +58,7 @@ run_early=$study/run/checkpoints/samples_2200000.safetensors
 heavy_early=$study/run_heavy_left_hip/checkpoints/samples_1300000.safetensors
 # Figure 2's policy (4 passes) stays up for 4.5 s from the clip's start, so its strip is
 # 0.5 s apart and ends at the fall.
-sel fig2 && figure fig2 "$run_early" --headless "$run_early" --every 0.5 --count 10 --width 320 --height 360 \
+sel fig2 && figure fig2 "$run_early" --headless "$run_early" --every 0.5 --count 10 "${size[@]}" \
   --out "$out/fig2_run_2.2M.png"
 sel fig3 && figure fig3 "$study/run" --headless "$study/run" "${strip[@]}" --out "$out/fig3_run_final.png"
 sel fig4 && figure fig4 "$heavy_early" --headless "$heavy_early" "${strip[@]}" --out "$out/fig4_heavy_hip_1.3M.png"
@@ -70,7 +72,7 @@ if sel fig6; then
   fi
 fi
 sel fig7 && figure fig7 "$study/jump_hop" --headless --compare data/motions/jump_hop.txt "$study/jump_hop" \
-  --no-value --every 0.25 --count 8 --width 320 --height 360 --out "$out/fig7_jump_hop_clip_vs_sim.png"
+  --no-value --every 0.25 --count 8 "${size[@]}" --out "$out/fig7_jump_hop_clip_vs_sim.png"
 sel fig8 && figure fig8 "$study/jump_hop_repaired" --headless --compare data/motions/jump_hop_repaired.txt "$study/jump_hop_repaired" \
-  --no-value --every 0.1 --count 8 --width 320 --height 360 --out "$out/fig8_jump_hop_repaired_clip_vs_sim.png"
+  --no-value --every 0.1 --count 8 "${size[@]}" --out "$out/fig8_jump_hop_repaired_clip_vs_sim.png"
 echo "study-figures: done ($out)"
