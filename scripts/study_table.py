@@ -72,7 +72,7 @@ def row_line(study, row, label, study_samples, target):
     )
     return (
         f"| {label} | {study_col} | {millions(last['samples'])}, {minutes(last['wall_secs'])} "
-        f"| **{ev['normalized_return']:.3f}** ({ev['falls']} falls of {ev['episodes']}) "
+        f"| **{ev['normalized_return']:.3f}** ({ev['falls']} {'fall' if ev['falls'] == 1 else 'falls'} of {ev['episodes']}) "
         f"| {first_col} | {ev['success_rate']:.3f} "
         f"| {ev['mpjpe_mm']:.1f} / {ev['mpjpe_local_mm']:.1f} | {cmd} |"
     )
