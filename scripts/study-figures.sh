@@ -62,10 +62,11 @@ sel fig2 && figure fig2 "$run_early" --headless "$run_early" --every 0.5 --count
   --out "$out/fig2_run_2.2M.png"
 sel fig3 && figure fig3 "$study/run" --headless "$study/run" "${strip[@]}" --out "$out/fig3_run_final.png"
 sel fig4 && figure fig4 "$heavy_early" --headless "$heavy_early" "${strip[@]}" --out "$out/fig4_heavy_hip_1.3M.png"
-# The shipped heavy hip (session 16) falls within 1.1-1.6 s when started at the clip's very
-# beginning (phases 0-0.001), and runs the whole 20 s from every later start tried
-# (phases 0.003-0.99, docs/STUDY.md); Figures 5 and 6 start at phase 0.01, both rows of Figure 6 alike.
-heavy_start=(--phase 0.01)
+# The shipped heavy hip (session 17) falls within 0.7-2.2 s when started at the clip's very
+# beginning (phases 0-0.008), and runs the whole 20 s from every later start tried
+# (phases 0.009-0.99, docs/STUDY.md); Figures 5 and 6 start at phase 0.02, clear of that
+# band, both rows of Figure 6 alike.
+heavy_start=(--phase 0.02)
 sel fig5 && figure fig5 "$study/run_heavy_left_hip" --headless "$study/run_heavy_left_hip" "${heavy_start[@]}" \
   "${strip[@]}" --out "$out/fig5_heavy_hip_final.png"
 if sel fig6; then
