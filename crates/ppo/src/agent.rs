@@ -213,6 +213,9 @@ pub struct Agent {
     pub norm: RunningNorm,
     /// The actor learning rate now (adapted when `kl_target` > 0).
     pub actor_lr: f64,
+    /// The factor on `actor_lr` of the next update (the decay of
+    /// [`Resolved::actor_lr_factor`], set by the caller each iteration; 1 without one).
+    actor_lr_factor: f64,
     obs_mean: Tensor,
     obs_std: Tensor,
     value_offset: f64,
@@ -298,6 +301,7 @@ impl Agent {
         let value_scale = 0.5 / (1.0 - cfg.gamma);
         let mut a = Self {
             actor_lr: cfg.actor_lr,
+            actor_lr_factor: 1.0,
             device,
             vs,
             actor,
@@ -315,6 +319,13 @@ impl Agent {
         };
         a.refresh_norm();
         Ok(a)
+    }
+
+    /// Sets the factor on the actor's rate for the next updates (in [0, 1]; from
+    /// [`Resolved::actor_lr_factor`] at the samples so far). Below 1 the KL rule holds the
+    /// rate where it is.
+    pub fn set_actor_lr_factor(&mut self, factor: f64) {
+        self.actor_lr_factor = factor.clamp(0.0, 1.0);
     }
 
     /// Re-reads the normaliser's statistics into the networks' input transform.

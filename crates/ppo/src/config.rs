@@ -129,6 +129,12 @@ pub struct PpoConfig {
     /// The range the adaptive actor rate is kept in, `[low, high]`; a configured `actor_lr`
     /// outside it is refused (with `kl_target` > 0).
     pub actor_lr_range: Option<[f64; 2]>,
+    /// The actor rate's linear decay, `[from, to]` in samples: the rate each step uses is
+    /// the rate times 1 before `from`, falling linearly to 0 at `to` (and 0 after it), so
+    /// that the policy settles instead of ending on a random point of its plateau (cleanrl's
+    /// `anneal_lr`, over the end of the budget only). The KL rule stops adapting once the
+    /// decay starts (it would otherwise raise the rate to undo it). Unset: no decay.
+    pub actor_lr_decay_samples: Option<[u64; 2]>,
 }
 
 impl Default for PpoConfig {
@@ -164,6 +170,7 @@ impl Default for PpoConfig {
             min_minibatch_fraction: None,
             kl_lr_factor: None,
             actor_lr_range: None,
+            actor_lr_decay_samples: None,
         }
     }
 }
@@ -231,6 +238,8 @@ pub struct Resolved {
     pub kl_lr_factor: f64,
     /// See [`PpoConfig::actor_lr_range`].
     pub actor_lr_range: [f64; 2],
+    /// See [`PpoConfig::actor_lr_decay_samples`].
+    pub actor_lr_decay_samples: Option<[u64; 2]>,
 }
 
 impl Resolved {
@@ -270,6 +279,7 @@ impl Resolved {
                 min_minibatch_fraction: MIN_MINIBATCH_FRACTION,
                 kl_lr_factor: KL_LR_FACTOR,
                 actor_lr_range: ADAPTIVE_ACTOR_LR_RANGE,
+                actor_lr_decay_samples: None,
             },
             // docs/PEERS.md §2; each value's A/B runs are in docs/RESULTS.md.
             Preset::Fast => Self {
@@ -303,7 +313,33 @@ impl Resolved {
                 min_minibatch_fraction: MIN_MINIBATCH_FRACTION,
                 kl_lr_factor: KL_LR_FACTOR,
                 actor_lr_range: ADAPTIVE_ACTOR_LR_RANGE,
+                actor_lr_decay_samples: None,
             },
+        }
+    }
+}
+
+/// The schedules over the samples trained so far.
+impl Resolved {
+    /// The exploration rate after `samples` samples: `exploration_start`, annealed linearly
+    /// to `exploration_end` over `exploration_anneal_samples`, then held.
+    pub fn exploration_rate(&self, samples: u64) -> f64 {
+        let x = (samples as f64 / self.exploration_anneal_samples.max(1) as f64).min(1.0);
+        self.exploration_start + (self.exploration_end - self.exploration_start) * x
+    }
+
+    /// The factor on the actor's rate after `samples` samples
+    /// ([`PpoConfig::actor_lr_decay_samples`]): 1 without a decay or before it starts, then
+    /// linear to 0 at its end.
+    pub fn actor_lr_factor(&self, samples: u64) -> f64 {
+        match self.actor_lr_decay_samples {
+            None => 1.0,
+            Some([from, to]) => {
+                let x = (samples.saturating_sub(from) as f64
+                    / to.saturating_sub(from).max(1) as f64)
+                    .min(1.0);
+                1.0 - x
+            }
         }
     }
 }
@@ -346,6 +382,7 @@ impl PpoConfig {
             kl_lr_factor,
             actor_lr_range
         );
+        r.actor_lr_decay_samples = self.actor_lr_decay_samples;
         r.validate()?;
         Ok(r)
     }
@@ -375,6 +412,14 @@ impl Resolved {
             ));
         }
         positive("normalizer_std_floor", r.normalizer_std_floor)?;
+        if let Some([from, to]) = r.actor_lr_decay_samples
+            && from >= to
+        {
+            return Err(Error::config(
+                "ppo.actor_lr_decay_samples",
+                format!("must be [from, to] samples with from < to, got [{from}, {to}]"),
+            ));
+        }
         if !(r.kl_lr_factor.is_finite() && r.kl_lr_factor > 1.0) {
             return Err(Error::config("ppo.kl_lr_factor", "must be a number > 1"));
         }

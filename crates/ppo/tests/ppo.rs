@@ -323,3 +323,101 @@ fn an_actor_lr_the_adaptive_rate_would_move_is_refused() {
     assert_eq!(cfg(1e-5, None).resolve().unwrap().actor_lr, 1e-5);
     assert_eq!(cfg(5e-6, Some(0.0)).resolve().unwrap().actor_lr, 5e-6);
 }
+
+#[test]
+fn the_schedules_are_linear_and_the_decay_holds_the_kl_rule() {
+    // By hand, a decay over [5 M, 7.5 M] samples: 1 up to 5 M, (7.5 − 6.25)/2.5 = 0.5 at
+    // 6.25 M, 0 at 7.5 M and after; and the jump hop row's exploration rate, 1 → 0.05 over
+    // 7.5 M: 1 − 0.95/2 = 0.525 at 3.75 M, 0.05 at 7.5 M and after.
+    let cfg = PpoConfig {
+        actor_lr_decay_samples: Some([5_000_000, 7_500_000]),
+        exploration_end: Some(0.05),
+        exploration_anneal_samples: Some(7_500_000),
+        ..PpoConfig::default()
+    }
+    .resolve()
+    .unwrap();
+    for (samples, factor, rate) in [
+        (0, 1.0, 1.0),
+        (3_750_000, 1.0, 0.525),
+        (5_000_000, 1.0, 1.0 - 0.95 * 2.0 / 3.0),
+        (6_250_000, 0.5, 1.0 - 0.95 * 6.25 / 7.5),
+        (7_000_000, 0.2, 1.0 - 0.95 * 7.0 / 7.5),
+        (7_500_000, 0.0, 0.05),
+        (9_000_000, 0.0, 0.05),
+    ] {
+        let got = (cfg.actor_lr_factor(samples), cfg.exploration_rate(samples));
+        assert!(
+            (got.0 - factor).abs() < 1e-12 && (got.1 - rate).abs() < 1e-12,
+            "{samples}: {got:?} != ({factor}, {rate})"
+        );
+    }
+    // The fast preset's defaults: no decay, and exploration 1 → 1.
+    assert_eq!(
+        PpoConfig::default()
+            .resolve()
+            .unwrap()
+            .exploration_rate(1 << 30),
+        1.0
+    );
+    assert_eq!(
+        PpoConfig::default()
+            .resolve()
+            .unwrap()
+            .actor_lr_factor(1 << 40),
+        1.0
+    );
+    let err = PpoConfig {
+        actor_lr_decay_samples: Some([7_500_000, 5_000_000]),
+        ..PpoConfig::default()
+    }
+    .resolve()
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("ppo.actor_lr_decay_samples") && err.contains("from < to"),
+        "{err}"
+    );
+
+    // A factor of 0 leaves the actor where it is (the same means, KL exactly 0) and the KL
+    // rule holds its rate, which a KL of 0 (below half the target) would otherwise raise by
+    // 1.5; the critic still learns. A factor of 1 moves the actor.
+    let update_with = |factor: f64| {
+        tch::manual_seed(0);
+        let cfg = Resolved {
+            kl_target: 0.01,
+            ..toy_cfg()
+        };
+        let mut agent = Agent::new(cfg.clone(), toy_spaces()).unwrap();
+        let mut env = Toy::new(32, 1);
+        let mut rollout = Rollout::new(cfg.steps_per_env, 32, 2, 1);
+        rollout.collect(&agent, &mut env, 1.0, 2).unwrap();
+        let batch = rollout.to_batch(cfg.gamma, cfg.lambda);
+        let obs = batch.obs[..64].to_vec();
+        let (mut m0, mut v0) = (vec![0.0; 32], vec![0.0; 32]);
+        agent.act(&obs, 32, &mut m0, &mut v0);
+        agent.set_actor_lr_factor(factor);
+        let mut rng = Pcg64Mcg::seed_from_u64(3);
+        let stats = agent.update(&batch, |n| ppo::rollout::permutation(n, &mut rng), &Single);
+        let (mut m1, mut v1) = (vec![0.0; 32], vec![0.0; 32]);
+        agent.act(&obs, 32, &mut m1, &mut v1);
+        (
+            m0 == m1,
+            v0 == v1,
+            stats.approx_kl,
+            agent.actor_lr,
+            stats.actor_lr,
+        )
+    };
+    let (same_means, same_values, kl, rate, used) = update_with(0.0);
+    assert!(
+        same_means && !same_values && kl == 0.0,
+        "{same_means} {same_values} {kl}"
+    );
+    assert_eq!((rate, used), (1e-3, 0.0));
+    let (same_means, _, kl, _, used) = update_with(1.0);
+    assert!(
+        !same_means && kl != 0.0 && used == 1e-3,
+        "{same_means} {kl} {used}"
+    );
+}

@@ -440,9 +440,7 @@ impl<'c> Trainer<'c> {
             .as_ref()
             .map_or(cfg.train.episode_secs, |c| c.limit_secs(samples));
         self.envs.venv.set_time_limit_secs(limit);
-        let x = (samples as f64 / ppo_cfg.exploration_anneal_samples.max(1) as f64).min(1.0);
-        let rate =
-            ppo_cfg.exploration_start + (ppo_cfg.exploration_end - ppo_cfg.exploration_start) * x;
+        let rate = ppo_cfg.exploration_rate(samples);
         let iteration = self.state.iteration;
         let phys0 = self.envs.venv.counters().physics_nanos;
         self.rollout.collect(
@@ -458,6 +456,8 @@ impl<'c> Trainer<'c> {
         let t_update = Instant::now();
         // The same permutation of the whole batch on every rank.
         let mut rng = Pcg64Mcg::seed_from_u64(iter_seed(self.seed, iteration, 5));
+        self.agent
+            .set_actor_lr_factor(ppo_cfg.actor_lr_factor(samples));
         let update = self.agent.update(
             &batch,
             |n| ppo::rollout::permutation(n, &mut rng),

@@ -104,7 +104,7 @@ impl Agent {
         comm: &dyn Collective,
     ) -> UpdateStats {
         let mut stats = UpdateStats {
-            actor_lr: self.actor_lr,
+            actor_lr: self.actor_lr * self.actor_lr_factor,
             ..UpdateStats::default()
         };
         let samples = self.samples(batch, comm);
@@ -227,7 +227,7 @@ impl Agent {
         loss.backward();
         self.actor_opt.all_reduce_grads(comm);
         self.actor_opt.clip_grad_norm(self.cfg.grad_clip_norm);
-        self.actor_opt.step(self.actor_lr);
+        self.actor_opt.step(self.actor_lr * self.actor_lr_factor);
         sums.actor += f64::try_from(&actor_loss).unwrap_or(0.0);
         sums.critic += f64::try_from(&critic_loss).unwrap_or(0.0);
         sums.bound += f64::try_from(&bound).unwrap_or(0.0);
@@ -258,9 +258,9 @@ impl Agent {
 
     /// The KL rule (with `kl_target` > 0): the actor rate is divided by `kl_lr_factor` after
     /// an update whose KL is above twice the target, multiplied by it below half, and kept
-    /// in `actor_lr_range`.
+    /// in `actor_lr_range`; held while the rate decays (a factor below 1).
     fn adapt_actor_lr(&mut self, kl: f64) {
-        if self.cfg.kl_target <= 0.0 {
+        if self.cfg.kl_target <= 0.0 || self.actor_lr_factor < 1.0 {
             return;
         }
         if kl > 2.0 * self.cfg.kl_target {
