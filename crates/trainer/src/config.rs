@@ -81,7 +81,8 @@ pub struct TrainConfig {
     pub num_envs: usize,
     /// Worker threads for the environments; 0 = one per core. Default 0.
     pub threads: usize,
-    /// Stop after this many samples (control steps). Default 100 000 000.
+    /// The sample budget (control steps): training stops at the last whole iteration
+    /// within it, so a checkpoint never records more. Default 100 000 000.
     pub max_samples: u64,
     /// Stop after this many minutes of wall-clock; 0 = no limit. Default 0.
     pub max_minutes: f64,

@@ -148,7 +148,7 @@ fn run_on(
         let row = t.metrics_row(&it, test_secs);
         t.log(&row)?;
         t.checkpoint(it.samples)?;
-        bar.set_position(t.state.samples.min(t.cfg.train.max_samples));
+        bar.set_position(t.state.samples.min(t.sample_budget()));
         bar.set_message(format!(
             "it {}  {:.0} samples/s  NR {}  len {:.0}",
             row.iteration,
@@ -223,7 +223,7 @@ fn progress_bar(t: &Trainer<'_>) -> indicatif::ProgressBar {
     if !t.comm.is_root() {
         return indicatif::ProgressBar::hidden();
     }
-    let bar = indicatif::ProgressBar::new(t.cfg.train.max_samples);
+    let bar = indicatif::ProgressBar::new(t.sample_budget());
     bar.set_style(
         indicatif::ProgressStyle::with_template(
             "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} samples  {msg}  ETA {eta}",
@@ -408,9 +408,17 @@ impl<'c> Trainer<'c> {
         (self.cfg.train.num_envs * self.ppo_cfg.steps_per_env) as u64
     }
 
-    /// The sample budget, or the time budget when one is set, is spent.
+    /// The samples a run ends at on its sample budget: the last whole iteration within
+    /// `max_samples`, so that no checkpoint records more samples than the budget.
+    fn sample_budget(&self) -> u64 {
+        let per_iteration = self.samples_per_iteration().max(1);
+        self.cfg.train.max_samples / per_iteration * per_iteration
+    }
+
+    /// The sample budget (the next iteration would pass `max_samples`), or the time
+    /// budget when one is set, is spent.
     fn budget_spent(&self) -> bool {
-        self.state.samples >= self.cfg.train.max_samples
+        self.state.samples >= self.sample_budget()
             || (self.cfg.train.max_minutes > 0.0
                 && self.state.wall_secs >= self.cfg.train.max_minutes * 60.0)
     }

@@ -20,7 +20,10 @@ fn metrics(run: &Path) -> Vec<serde_json::Value> {
 
 #[test]
 fn smoke_run_writes_a_complete_run_folder() {
-    let Some((dir, cfg)) = smoke("smoke_run", 96) else {
+    // A budget of 127 samples, not a whole number of 32-sample iterations: the run stops
+    // at the last whole iteration within it, 96 samples (a rule of "stop once past the
+    // budget" would run a third iteration to 128).
+    let Some((dir, cfg)) = smoke("smoke_run", 127) else {
         return;
     };
     let (ok, out, err) = trainer(&[cfg.to_str().unwrap()]);
