@@ -82,7 +82,8 @@ pub struct TrainConfig {
     /// Worker threads for the environments; 0 = one per core. Default 0.
     pub threads: usize,
     /// The sample budget (control steps): training stops at the last whole iteration
-    /// within it, so a checkpoint never records more. Default 100 000 000.
+    /// within it, so a checkpoint never records more. At least the first iteration's two
+    /// rollouts (2 x `num_envs` x `ppo.steps_per_env`). Default 100 000 000.
     pub max_samples: u64,
     /// Stop after this many minutes of wall-clock; 0 = no limit. Default 0.
     pub max_minutes: f64,
@@ -232,7 +233,19 @@ impl RunConfig {
                 "`train.curriculum`: need 0 < start_secs <= end_secs (finite) and power > 0"
             );
         }
-        self.ppo.resolve()?;
+        let ppo = self.ppo.resolve()?;
+        // Iteration 1 ends after two rollouts (the first only seeds the observation
+        // normaliser); a smaller budget would end there with more samples than it allows.
+        let first_iteration_samples = 2 * (t.num_envs * ppo.steps_per_env) as u64;
+        anyhow::ensure!(
+            t.max_samples >= first_iteration_samples,
+            "`train.max_samples` = {} is less than the first iteration's {first_iteration_samples} \
+             samples (two rollouts of train.num_envs {} x ppo.steps_per_env {}; the first seeds \
+             the observation normaliser): set it to at least {first_iteration_samples}",
+            t.max_samples,
+            t.num_envs,
+            ppo.steps_per_env
+        );
         self.sim.validate()?;
         self.episode.validate()?;
         self.reward.validate()?;

@@ -399,6 +399,24 @@ fn set_overrides_a_key_and_names_bad_ones() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+#[test]
+fn a_sample_budget_below_the_first_iteration_is_refused() {
+    let Some((dir, cfg)) = smoke("small_budget", 96) else {
+        return;
+    };
+    let cfg = cfg.to_str().unwrap();
+    // data/runs/smoke.toml: 4 envs x 8 steps per env = 32 samples per rollout, and the
+    // first iteration takes two rollouts (one seeds the normaliser): 64 samples at least.
+    let (ok, _, err) = trainer(&["--check", cfg, "--set", "train.max_samples=63"]);
+    assert!(
+        !ok && err.contains("train.max_samples") && err.contains("at least 64"),
+        "{err}"
+    );
+    let (ok, out, err) = trainer(&["--check", cfg, "--set", "train.max_samples=64"]);
+    assert!(ok && out.contains(": ok"), "{out}{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// The study's rows as shipped under data/study (docs/STUDY.md).
 const STUDY_ROWS: [&str; 6] = [
     "walk",
