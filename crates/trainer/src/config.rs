@@ -236,7 +236,9 @@ impl RunConfig {
         let ppo = self.ppo.resolve()?;
         // Iteration 1 ends after two rollouts (the first only seeds the observation
         // normaliser); a smaller budget would end there with more samples than it allows.
-        let first_iteration_samples = 2 * (t.num_envs * ppo.steps_per_env) as u64;
+        let first_iteration_samples = (t.num_envs as u64)
+            .saturating_mul(ppo.steps_per_env as u64)
+            .saturating_mul(2);
         anyhow::ensure!(
             t.max_samples >= first_iteration_samples,
             "`train.max_samples` = {} is less than the first iteration's {first_iteration_samples} \
