@@ -236,9 +236,7 @@ impl RunConfig {
         let ppo = self.ppo.resolve()?;
         // Iteration 1 ends after two rollouts (the first only seeds the observation
         // normaliser); a smaller budget would end there with more samples than it allows.
-        let first_iteration_samples = (t.num_envs as u64)
-            .saturating_mul(ppo.steps_per_env as u64)
-            .saturating_mul(2);
+        let first_iteration_samples = self.samples_per_rollout(&ppo).saturating_mul(2);
         anyhow::ensure!(
             t.max_samples >= first_iteration_samples,
             "`train.max_samples` = {} is less than the first iteration's {first_iteration_samples} \
@@ -252,6 +250,13 @@ impl RunConfig {
         self.episode.validate()?;
         self.reward.validate()?;
         Ok(())
+    }
+
+    /// Samples of one rollout of the whole run (every rank's environments together): each
+    /// environment steps `steps_per_env` control steps. Saturates rather than overflow, so
+    /// that [`RunConfig::validate`] can refuse an absurd `num_envs` by its budget.
+    pub fn samples_per_rollout(&self, ppo: &ppo::Resolved) -> u64 {
+        (self.train.num_envs as u64).saturating_mul(ppo.steps_per_env as u64)
     }
 
     /// The environment sections (what the viewer reads back from the run folder).

@@ -405,7 +405,7 @@ impl<'c> Trainer<'c> {
 
     /// Samples of one rollout of every rank.
     fn samples_per_iteration(&self) -> u64 {
-        (self.cfg.train.num_envs * self.ppo_cfg.steps_per_env) as u64
+        self.cfg.samples_per_rollout(&self.ppo_cfg)
     }
 
     /// The samples a run ends at on its sample budget: the last whole iteration within
