@@ -253,6 +253,9 @@ impl SimConfig {
     }
 }
 
+/// The most phase bins of `[episode] start_bins`.
+pub const MAX_START_BINS: usize = 1000;
+
 /// The episode section, `[episode]`: initial state and termination.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -284,6 +287,13 @@ pub struct EpisodeConfig {
     /// `pose_termination_dist`). 0 turns it off. Default 0 (DeepMimic has none; the test
     /// protocol never uses it).
     pub pose_termination_m: f32,
+    /// Fall-weighted starts (training only; `start_sampler`): with a boost `b > 0` the
+    /// clip is cut into `start_bins` equal phase bins and a start is drawn from bin `k` in
+    /// proportion to `1 + b · r_k`, `r_k` the share of the episodes started there that fell
+    /// within one cycle. 0 is DeepMimic's uniform draw. Default 0.
+    pub start_fall_boost: f64,
+    /// Phase bins of the fall-weighted starts. Default 20.
+    pub start_bins: usize,
 }
 
 impl Default for EpisodeConfig {
@@ -297,6 +307,8 @@ impl Default for EpisodeConfig {
             start_clearance_m: 0.001,
             hold_end_secs: 0.0,
             pose_termination_m: 0.0,
+            start_fall_boost: 0.0,
+            start_bins: 20,
         }
     }
 }
@@ -329,6 +341,18 @@ impl EpisodeConfig {
             return Err(Error::config(
                 "episode.pose_termination_m",
                 "must be a number >= 0 (0: off)",
+            ));
+        }
+        if !(self.start_fall_boost.is_finite() && self.start_fall_boost >= 0.0) {
+            return Err(Error::config(
+                "episode.start_fall_boost",
+                "must be a number >= 0 (0: uniform starts)",
+            ));
+        }
+        if !(1..=MAX_START_BINS).contains(&self.start_bins) {
+            return Err(Error::config(
+                "episode.start_bins",
+                format!("must be a whole number from 1 to {MAX_START_BINS}"),
             ));
         }
         Ok(())
@@ -517,6 +541,33 @@ mod tests {
             .map(|e| e.to_string())
             .unwrap_or_default();
         assert!(e.contains("papers"), "{e}");
+    }
+
+    #[test]
+    fn fall_weighted_starts_are_range_checked() {
+        let ok = EpisodeConfig {
+            start_fall_boost: 4.0,
+            start_bins: 20,
+            ..EpisodeConfig::default()
+        };
+        assert!(ok.validate().is_ok());
+        for (boost, bins, field) in [
+            (-1.0, 20, "episode.start_fall_boost"),
+            (f64::INFINITY, 20, "episode.start_fall_boost"),
+            (4.0, 0, "episode.start_bins"),
+            (4.0, MAX_START_BINS + 1, "episode.start_bins"),
+        ] {
+            let e = EpisodeConfig {
+                start_fall_boost: boost,
+                start_bins: bins,
+                ..EpisodeConfig::default()
+            }
+            .validate()
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+            assert!(e.contains(field), "{boost} {bins}: {e}");
+        }
     }
 
     #[test]

@@ -26,6 +26,7 @@ use crate::obs;
 use crate::pd::JointTarget;
 use crate::reference::{CycleSync, Reference};
 use crate::reward::{RewardModel, RewardTerms};
+use crate::start_sampler::{self, StartOutcomes, StartWeights};
 use crate::state::CharState;
 use crate::termination::{self, Done, StepObservation};
 use crate::world::{RootMode, SimWorld};
@@ -155,6 +156,13 @@ pub struct ImitationEnv {
     next_time_limit_secs: f64,
     counters: EnvCounters,
     push: Option<Push>,
+    /// The weights of fall-weighted starts, when the trainer has set them.
+    start_weights: Option<Arc<StartWeights>>,
+    /// Outcomes of this environment's starts since they were last taken.
+    start_outcomes: StartOutcomes,
+    /// The start bin of the running episode while its outcome is unknown (fall-weighted
+    /// starts only).
+    pending_start_bin: Option<usize>,
 }
 
 /// A push counts as survived when no fall follows within this many seconds of it (the
@@ -197,6 +205,9 @@ impl ImitationEnv {
             next_time_limit_secs: model.episode.time_limit_secs,
             counters: EnvCounters::default(),
             push: None,
+            start_weights: None,
+            start_outcomes: StartOutcomes::new(model.episode.start_bins),
+            pending_start_bin: None,
             model,
         })
     }
@@ -215,11 +226,30 @@ impl ImitationEnv {
         }
     }
 
+    /// Draws the starts of the episodes from now on by `weights` over the clip's phase bins
+    /// (fall-weighted starts, `start_sampler`) instead of uniformly; only with
+    /// `random_start`.
+    pub fn set_start_weights(&mut self, weights: Arc<StartWeights>) {
+        self.start_weights = Some(weights);
+    }
+
+    /// The outcomes of the starts recorded since the last call (fall-weighted starts only:
+    /// `[episode] start_fall_boost > 0`), and clears them.
+    pub fn take_start_outcomes(&mut self) -> StartOutcomes {
+        let bins = self.model.episode.start_bins;
+        std::mem::replace(&mut self.start_outcomes, StartOutcomes::new(bins))
+    }
+
     /// Starts an episode at a clip time drawn as configured (uniform over the clip with
-    /// reference state initialisation) and writes the first observation.
+    /// reference state initialisation, or by the weights of fall-weighted starts once they
+    /// are set) and writes the first observation.
     pub fn reset(&mut self, obs_out: &mut [f32]) {
+        let duration = self.model.clip.duration_secs();
         let t = if self.model.episode.random_start {
-            self.rng.random_range(0.0..self.model.clip.duration_secs())
+            match &self.start_weights {
+                Some(w) => w.sample(duration, &mut self.rng),
+                None => self.rng.random_range(0.0..duration),
+            }
         } else {
             self.model.episode.start_time_secs
         };
@@ -246,6 +276,9 @@ impl ImitationEnv {
         }
         self.time_limit_secs = self.next_time_limit_secs;
         self.push = None;
+        self.pending_start_bin = (m.episode.start_fall_boost > 0.0).then(|| {
+            start_sampler::bin_of(time_secs, m.clip.duration_secs(), m.episode.start_bins)
+        });
         m.clip.sample_pose_into(time_secs, &mut self.scratch_pose);
         m.clip.sample_vel_into(time_secs, &mut self.scratch_vel);
         let root = self.scratch_pose.root_pos_m;
@@ -396,6 +429,7 @@ impl ImitationEnv {
         if done == Done::Fail {
             reward.total = 0.0;
         }
+        self.record_start_outcome(done);
         if done == Done::Invalid {
             self.counters.invalid_episodes += 1;
             obs_out.fill(0.0);
@@ -406,6 +440,28 @@ impl ImitationEnv {
             reward,
             done,
             pose_terminated: termination::ended_by_pose_limit(&o),
+        }
+    }
+
+    /// Fall-weighted starts: the running episode's start falls within one cycle of the clip,
+    /// or its outcome is known otherwise (it ended, or lived a cycle). An exploded episode
+    /// says nothing about its start.
+    fn record_start_outcome(&mut self, done: Done) {
+        let Some(bin) = self.pending_start_bin else {
+            return;
+        };
+        let lived_a_cycle = self.elapsed_secs >= self.model.clip.duration_secs();
+        match done {
+            Done::Invalid => self.pending_start_bin = None,
+            Done::Fail => {
+                self.start_outcomes.record(bin, true);
+                self.pending_start_bin = None;
+            }
+            _ if done != Done::Running || lived_a_cycle => {
+                self.start_outcomes.record(bin, false);
+                self.pending_start_bin = None;
+            }
+            _ => {}
         }
     }
 

@@ -18,6 +18,7 @@ pub mod obs;
 pub mod pd;
 pub mod reference;
 pub mod reward;
+pub mod start_sampler;
 pub mod state;
 pub mod termination;
 pub mod tracking;
@@ -34,6 +35,7 @@ pub use env::{EnvCounters, EnvModel, ImitationEnv, PUSH_SURVIVAL_SECS, Push, Ste
 pub use error::{Error, Result};
 pub use pd::JointTarget;
 pub use reward::{RewardModel, RewardTerms};
+pub use start_sampler::{StartFallRates, StartOutcomes, StartWeights};
 pub use state::CharState;
 pub use termination::Done;
 pub use vec_env::VecEnv;

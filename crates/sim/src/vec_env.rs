@@ -15,6 +15,7 @@ use rayon::prelude::*;
 
 use crate::env::{EnvCounters, EnvModel, ImitationEnv, StepInfo};
 use crate::error::Result;
+use crate::start_sampler::{StartOutcomes, StartWeights};
 use crate::termination::Done;
 
 /// The seed of environment `index` from the run's base `seed` (MimicKit: seed + 41 · rank).
@@ -156,6 +157,28 @@ impl VecEnv {
         for e in &mut self.envs {
             e.set_time_limit_secs(secs);
         }
+    }
+
+    /// Draws every environment's starts from now on by `weights` (fall-weighted starts).
+    pub fn set_start_weights(&mut self, weights: StartWeights) {
+        let w = Arc::new(weights);
+        for e in &mut self.envs {
+            e.set_start_weights(Arc::clone(&w));
+        }
+    }
+
+    /// The start outcomes of every environment since the last call, summed, and clears
+    /// them (see [`ImitationEnv::take_start_outcomes`]).
+    pub fn take_start_outcomes(&mut self) -> StartOutcomes {
+        let bins = self
+            .envs
+            .first()
+            .map_or(0, |e| e.model().episode.start_bins);
+        let mut sum = StartOutcomes::new(bins);
+        for e in &mut self.envs {
+            sum.add(&e.take_start_outcomes());
+        }
+        sum
     }
 
     /// Counters summed over the environments.

@@ -7,7 +7,6 @@ mod common;
 
 use std::sync::Arc;
 
-use glam::Quat;
 use motion::LoopMode;
 use sim::{Done, EnvModel, EpisodeConfig, ImitationEnv, RewardConfig, SimConfig};
 
@@ -37,17 +36,9 @@ fn fixed_start(limit_secs: f64) -> EpisodeConfig {
 #[test]
 fn head_on_the_ground_is_a_fall() {
     let c = common::humanoid();
-    // Face down: the rest pose turned −90° about z (head towards +x, front towards −y), the
-    // neck bent 0.6 rad forward (about −z) so that the head is the lowest body; the start
-    // drops it from 1 mm. Only the head (neck body) counts as a fall.
-    let mut pose = motion::Pose::rest(&c);
-    pose.root_rot = Quat::from_rotation_z(-std::f32::consts::FRAC_PI_2);
-    let neck = c.joint_index("neck").unwrap();
-    pose.joints[neck] = motion::JointCoord::Rotation(Quat::from_rotation_z(-0.6));
-    let sim = SimConfig {
-        fall_contact_bodies: vec!["neck".into()],
-        ..SimConfig::default()
-    };
+    // Face down, the head lowest (common::head_down); the start drops it from 1 mm. Only
+    // the head (neck body) counts as a fall.
+    let (pose, sim) = common::head_down(&c);
     let (mut env, mut obs, action) = env_for(pose, LoopMode::Wrap, sim, fixed_start(20.0));
     env.reset(&mut obs);
     let mut steps = 0;

@@ -71,6 +71,10 @@ pub struct TrainerState {
     /// run writes the rows the uninterrupted run writes.
     #[serde(default)]
     pub last_test: Option<EvalReport>,
+    /// Fall-weighted starts (`[episode] start_fall_boost > 0`): the decayed per-bin counts
+    /// the start weights come from, so that a resumed run draws the starts this one would.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_fall_rates: Option<sim::StartFallRates>,
 }
 
 /// Iterations between saves of the resumable state (`state/`) and `latest.safetensors`: a
@@ -140,6 +144,7 @@ fn run_on(
     let mut stopping = false;
     while !t.budget_spent() && !stopping {
         test_hooks::fault(comm, t.state.iteration + 1)?;
+        t.set_start_weights();
         t.restart_at_save_point();
         let it = t.rollout_and_update()?;
         let test_secs = t.test_phase()?;
@@ -398,6 +403,7 @@ impl<'c> Trainer<'c> {
         self.agent.refresh_norm();
         self.state.samples += self.samples_per_iteration();
         let _ = self.envs.take_stats();
+        let _ = self.envs.venv.take_start_outcomes();
         // The clock starts here, as it always has.
         self.session_start = Instant::now();
         Ok(())
@@ -434,6 +440,40 @@ impl<'c> Trainer<'c> {
                 .venv
                 .restart(iter_seed(self.seed, self.state.iteration, 1));
             self.rollout.restart();
+        }
+    }
+
+    /// Fall-weighted starts (`[episode] start_fall_boost > 0`): the environments draw the
+    /// next starts by the fall rates so far (uniform before any outcome). Set before the
+    /// save point's restart, so that a resumed run's first episodes are drawn as this
+    /// run's are.
+    fn set_start_weights(&mut self) {
+        let episode = &self.cfg.episode;
+        if episode.start_fall_boost <= 0.0 {
+            return;
+        }
+        let bins = episode.start_bins;
+        let rates = self
+            .state
+            .start_fall_rates
+            .get_or_insert_with(|| sim::StartFallRates::new(bins));
+        if rates.bins() != bins {
+            *rates = sim::StartFallRates::new(bins);
+        }
+        self.envs
+            .venv
+            .set_start_weights(rates.weights(episode.start_fall_boost));
+    }
+
+    /// Adds this iteration's start outcomes (every rank's) to the fall rates.
+    fn update_start_rates(&mut self) {
+        if self.cfg.episode.start_fall_boost <= 0.0 {
+            return;
+        }
+        let mut sums = self.envs.venv.take_start_outcomes().to_sums();
+        self.comm.sum_f64(&mut sums);
+        if let Some(rates) = self.state.start_fall_rates.as_mut() {
+            rates.add_iteration(&sums);
         }
     }
 
@@ -476,6 +516,7 @@ impl<'c> Trainer<'c> {
             .update_all(&batch.obs, batch.len(), self.comm);
         self.agent.refresh_norm();
         let update_secs = t_update.elapsed().as_secs_f64();
+        self.update_start_rates();
         self.state.iteration += 1;
         self.state.samples += self.samples_per_iteration();
         // The episodes the batch learns from: an exploded (Invalid) episode's samples are

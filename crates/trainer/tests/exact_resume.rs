@@ -52,10 +52,37 @@ fn agent_state(run: &Path) -> Vec<(String, Vec<u8>)> {
 
 #[test]
 fn a_run_killed_and_resumed_is_bitwise_the_run_never_stopped() {
+    killed_and_resumed("exact", "");
+}
+
+/// With fall-weighted starts the draw depends on the fall rates so far, which the state
+/// carries: the resumed run draws the starts the uninterrupted one does.
+#[test]
+fn a_run_with_fall_weighted_starts_resumes_bitwise() {
+    let rates = killed_and_resumed(
+        "exact_fall_weighted",
+        "\n[episode]\nstart_fall_boost = 4.0\nstart_bins = 4\n",
+    );
+    let Some(rates) = rates else { return };
+    let starts = rates["starts"].as_array().unwrap();
+    assert_eq!(starts.len(), 4, "{rates}");
+    assert!(
+        starts.iter().any(|s| s.as_f64().unwrap() > 0.0),
+        "no start outcome was recorded: {rates}"
+    );
+}
+
+/// Trains the smoke run (with `extra` appended to its config) once without a stop and once
+/// killed and resumed, and checks that both give the same bits. Returns the final
+/// `start_fall_rates` of state/trainer.json (`None` when the test data is absent).
+fn killed_and_resumed(test: &str, extra: &str) -> Option<serde_json::Value> {
     let iterations = 25u64;
-    let Some((dir_a, cfg_a)) = common::smoke("exact", 32 * (iterations + 1)) else {
-        return;
-    };
+    let (dir_a, cfg_a) = common::smoke(test, 32 * (iterations + 1))?;
+    if !extra.is_empty() {
+        let mut text = std::fs::read_to_string(&cfg_a).unwrap();
+        text.push_str(extra);
+        std::fs::write(&cfg_a, text).unwrap();
+    }
     // Both runs use the one config file and folder (the config hash, inside every checkpoint,
     // covers the runs folder): the first is moved aside when done.
     let run_b = dir_a.join("runs/smoke");
@@ -106,5 +133,9 @@ fn a_run_killed_and_resumed_is_bitwise_the_run_never_stopped() {
         ma[9], ma[10],
         "rows 10 and 11 are alike: nothing is being learnt"
     );
+    let state: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run_b.join("state/trainer.json")).unwrap())
+            .unwrap();
     let _ = std::fs::remove_dir_all(&dir_a);
+    Some(state["start_fall_rates"].clone())
 }

@@ -55,3 +55,18 @@ pub fn standing_pose(c: &Character, clearance_m: f32) -> motion::Pose {
     pose.root_pos_m.y = clearance_m - kin.lowest_y(c, 0..c.num_joints());
     pose
 }
+
+/// Face down with the head lowest: the rest pose turned −90° about z (head towards +x, front
+/// towards −y), the neck bent 0.6 rad forward (about −z); and physics where only the head
+/// (neck body) counts as a fall. Started from 1 mm, it falls at once.
+pub fn head_down(c: &Character) -> (motion::Pose, SimConfig) {
+    let mut pose = motion::Pose::rest(c);
+    pose.root_rot = glam::Quat::from_rotation_z(-std::f32::consts::FRAC_PI_2);
+    let neck = c.joint_index("neck").unwrap();
+    pose.joints[neck] = motion::JointCoord::Rotation(glam::Quat::from_rotation_z(-0.6));
+    let sim = SimConfig {
+        fall_contact_bodies: vec!["neck".into()],
+        ..SimConfig::default()
+    };
+    (pose, sim)
+}
