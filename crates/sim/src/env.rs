@@ -26,7 +26,7 @@ use crate::obs;
 use crate::pd::JointTarget;
 use crate::reference::{CycleSync, Reference};
 use crate::reward::{RewardModel, RewardTerms};
-use crate::start_sampler::{self, StartOutcomes, StartWeights};
+use crate::start_sampler::{self, StartCounts, StartWeights};
 use crate::state::CharState;
 use crate::termination::{self, Done, StepObservation};
 use crate::world::{RootMode, SimWorld};
@@ -158,10 +158,9 @@ pub struct ImitationEnv {
     push: Option<Push>,
     /// The weights of fall-weighted starts, when the trainer has set them.
     start_weights: Option<Arc<StartWeights>>,
-    /// Outcomes of this environment's starts since they were last taken.
-    start_outcomes: StartOutcomes,
-    /// The start bin of the running episode while its outcome is unknown (fall-weighted
-    /// starts only).
+    /// Outcomes of this environment's starts since they were last taken (with weights).
+    start_outcomes: StartCounts,
+    /// The start bin of the running episode while its outcome is unknown (with weights).
     pending_start_bin: Option<usize>,
 }
 
@@ -206,7 +205,7 @@ impl ImitationEnv {
             counters: EnvCounters::default(),
             push: None,
             start_weights: None,
-            start_outcomes: StartOutcomes::new(model.episode.start_bins),
+            start_outcomes: StartCounts::default(),
             pending_start_bin: None,
             model,
         })
@@ -226,18 +225,21 @@ impl ImitationEnv {
         }
     }
 
-    /// Draws the starts of the episodes from now on by `weights` over the clip's phase bins
-    /// (fall-weighted starts, `start_sampler`) instead of uniformly; only with
-    /// `random_start`.
+    /// Fall-weighted starts (`start_sampler`): from now on, draws the episodes' starts by
+    /// `weights` over the clip's phase bins instead of uniformly (with `random_start`), and
+    /// records in which bin each started and whether it fell within one cycle.
     pub fn set_start_weights(&mut self, weights: Arc<StartWeights>) {
+        if self.start_outcomes.bins() != weights.bins() {
+            self.start_outcomes = StartCounts::new(weights.bins());
+        }
         self.start_weights = Some(weights);
     }
 
-    /// The outcomes of the starts recorded since the last call (fall-weighted starts only:
-    /// `[episode] start_fall_boost > 0`), and clears them.
-    pub fn take_start_outcomes(&mut self) -> StartOutcomes {
-        let bins = self.model.episode.start_bins;
-        std::mem::replace(&mut self.start_outcomes, StartOutcomes::new(bins))
+    /// The outcomes of the starts recorded since the last call (none before
+    /// [`ImitationEnv::set_start_weights`]), and clears them.
+    pub fn take_start_outcomes(&mut self) -> StartCounts {
+        let bins = self.start_outcomes.bins();
+        std::mem::replace(&mut self.start_outcomes, StartCounts::new(bins))
     }
 
     /// Starts an episode at a clip time drawn as configured (uniform over the clip with
@@ -276,9 +278,10 @@ impl ImitationEnv {
         }
         self.time_limit_secs = self.next_time_limit_secs;
         self.push = None;
-        self.pending_start_bin = (m.episode.start_fall_boost > 0.0).then(|| {
-            start_sampler::bin_of(time_secs, m.clip.duration_secs(), m.episode.start_bins)
-        });
+        self.pending_start_bin = self
+            .start_weights
+            .as_ref()
+            .map(|w| start_sampler::bin_of(time_secs, m.clip.duration_secs(), w.bins()));
         m.clip.sample_pose_into(time_secs, &mut self.scratch_pose);
         m.clip.sample_vel_into(time_secs, &mut self.scratch_vel);
         let root = self.scratch_pose.root_pos_m;

@@ -35,7 +35,7 @@ pub use env::{EnvCounters, EnvModel, ImitationEnv, PUSH_SURVIVAL_SECS, Push, Ste
 pub use error::{Error, Result};
 pub use pd::JointTarget;
 pub use reward::{RewardModel, RewardTerms};
-pub use start_sampler::{StartFallRates, StartOutcomes, StartWeights};
+pub use start_sampler::{StartCounts, StartWeights};
 pub use state::CharState;
 pub use termination::Done;
 pub use vec_env::VecEnv;

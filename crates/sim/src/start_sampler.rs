@@ -11,9 +11,10 @@
 //!
 //! The rates are decayed counts ([`START_MEMORY`] per iteration) with a Laplace prior
 //! (`r_k = (falls_k + 1) / (starts_k + 2)`, ½ with no data, so the draw starts uniform). The
-//! trainer owns them (they are saved with its state, so a resume is exact); the environments
-//! only record outcomes ([`StartOutcomes`]) and draw from the weights they are given
-//! ([`StartWeights`]). The test protocol always starts uniformly.
+//! trainer owns them (they are saved with its state, so a resume is exact) and sets the
+//! weights; an environment given weights ([`StartWeights`]) draws its starts by them and
+//! records their outcomes ([`StartCounts`]). Without weights (the test protocol, `trainer
+//! eval`) it starts uniformly and records nothing.
 
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -31,65 +32,20 @@ pub fn bin_of(time_secs: f64, duration_secs: f64, bins: usize) -> usize {
     ((phase * bins as f64) as usize).min(bins - 1)
 }
 
-/// Outcomes of episode starts, per bin, since they were last taken.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct StartOutcomes {
-    /// Episodes whose outcome is known (they fell, ended otherwise, or lived one cycle).
-    pub starts: Vec<u64>,
-    /// Of those, the ones that fell within one cycle.
-    pub falls: Vec<u64>,
-}
-
-impl StartOutcomes {
-    /// No outcomes over `bins` bins.
-    pub fn new(bins: usize) -> Self {
-        Self {
-            starts: vec![0; bins],
-            falls: vec![0; bins],
-        }
-    }
-
-    /// Records one start in `bin` and whether it fell within one cycle.
-    pub fn record(&mut self, bin: usize, fell: bool) {
-        if let Some(s) = self.starts.get_mut(bin) {
-            *s += 1;
-            if fell {
-                self.falls[bin] += 1;
-            }
-        }
-    }
-
-    /// Adds `other`'s counts (bins beyond this one's are ignored).
-    pub fn add(&mut self, other: &StartOutcomes) {
-        for (a, b) in self.starts.iter_mut().zip(&other.starts) {
-            *a += b;
-        }
-        for (a, b) in self.falls.iter_mut().zip(&other.falls) {
-            *a += b;
-        }
-    }
-
-    /// The counts as numbers, starts then falls (for summing over ranks).
-    pub fn to_sums(&self) -> Vec<f64> {
-        self.starts
-            .iter()
-            .chain(&self.falls)
-            .map(|&n| n as f64)
-            .collect()
-    }
-}
-
-/// The decayed counts behind the fall rates, per bin: the trainer's part of the sampler.
+/// Per-bin counts of starts whose outcome is known (they fell, ended otherwise, or lived one
+/// cycle) and of those that fell within one cycle. An environment keeps whole counts since
+/// they were last taken; the trainer keeps them decayed ([`StartCounts::add_iteration`]) as
+/// the fall rates the weights come from, and saves them with its state.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct StartFallRates {
-    /// Decayed count of starts whose outcome is known.
+pub struct StartCounts {
+    /// Starts whose outcome is known.
     pub starts: Vec<f64>,
-    /// Decayed count of those that fell within one cycle.
+    /// Of those, the ones that fell within one cycle.
     pub falls: Vec<f64>,
 }
 
-impl StartFallRates {
-    /// No data over `bins` bins: every rate ½.
+impl StartCounts {
+    /// No starts over `bins` bins: every rate ½.
     pub fn new(bins: usize) -> Self {
         Self {
             starts: vec![0.0; bins],
@@ -102,8 +58,34 @@ impl StartFallRates {
         self.starts.len()
     }
 
-    /// Decays the counts by [`START_MEMORY`] and adds one iteration's outcomes, given as
-    /// [`StartOutcomes::to_sums`] (summed over ranks). Sums of another length are ignored.
+    /// Records one start in `bin` and whether it fell within one cycle (a bin beyond these
+    /// is ignored).
+    pub fn record(&mut self, bin: usize, fell: bool) {
+        if let (Some(s), Some(f)) = (self.starts.get_mut(bin), self.falls.get_mut(bin)) {
+            *s += 1.0;
+            if fell {
+                *f += 1.0;
+            }
+        }
+    }
+
+    /// Adds `other`'s counts (bins beyond this one's are ignored).
+    pub fn add(&mut self, other: &StartCounts) {
+        for (a, b) in self.starts.iter_mut().zip(&other.starts) {
+            *a += b;
+        }
+        for (a, b) in self.falls.iter_mut().zip(&other.falls) {
+            *a += b;
+        }
+    }
+
+    /// The counts as one slice, starts then falls (for summing over ranks).
+    pub fn to_sums(&self) -> Vec<f64> {
+        self.starts.iter().chain(&self.falls).copied().collect()
+    }
+
+    /// Decays the counts by [`START_MEMORY`] and adds one iteration's, given as
+    /// [`StartCounts::to_sums`] (summed over ranks). Sums of another length are ignored.
     pub fn add_iteration(&mut self, sums: &[f64]) {
         let n = self.bins();
         if sums.len() != 2 * n {
@@ -196,7 +178,7 @@ mod tests {
     #[test]
     fn the_weights_follow_the_fall_rates_as_worked_out_by_hand() {
         // Two bins, one iteration: bin 0 had 8 starts and 0 falls, bin 1 had 8 and 8.
-        let mut r = StartFallRates::new(2);
+        let mut r = StartCounts::new(2);
         r.add_iteration(&[8.0, 8.0, 0.0, 8.0]);
         // Laplace: bin 0 (0+1)/(8+2) = 0.1, bin 1 (8+1)/(8+2) = 0.9.
         assert!((r.rate(0) - 0.1).abs() < 1e-12);
@@ -212,7 +194,7 @@ mod tests {
         assert!((r.rate(0) - 1.0 / 9.2).abs() < 1e-12);
         assert!((r.rate(1) - 8.2 / 9.2).abs() < 1e-12);
         // Without data every rate is 1/2, so any boost draws uniformly.
-        let fresh = StartFallRates::new(4).weights(3.0);
+        let fresh = StartCounts::new(4).weights(3.0);
         for k in 0..4 {
             assert!((fresh.probability(k) - 0.25).abs() < 1e-12);
         }
@@ -256,12 +238,12 @@ mod tests {
 
     #[test]
     fn outcomes_sum_as_numbers() {
-        let mut a = StartOutcomes::new(3);
+        let mut a = StartCounts::new(3);
         a.record(2, true);
         a.record(2, false);
         a.record(0, false);
         a.record(9, true); // no such bin: ignored
-        let mut b = StartOutcomes::new(3);
+        let mut b = StartCounts::new(3);
         b.record(1, true);
         a.add(&b);
         assert_eq!(a.to_sums(), vec![1.0, 1.0, 2.0, 0.0, 1.0, 1.0]);

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use crate::env::{EnvCounters, EnvModel, ImitationEnv, StepInfo};
 use crate::error::Result;
-use crate::start_sampler::{StartOutcomes, StartWeights};
+use crate::start_sampler::{StartCounts, StartWeights};
 use crate::termination::Done;
 
 /// The seed of environment `index` from the run's base `seed` (MimicKit: seed + 41 · rank).
@@ -169,14 +169,11 @@ impl VecEnv {
 
     /// The start outcomes of every environment since the last call, summed, and clears
     /// them (see [`ImitationEnv::take_start_outcomes`]).
-    pub fn take_start_outcomes(&mut self) -> StartOutcomes {
-        let bins = self
-            .envs
-            .first()
-            .map_or(0, |e| e.model().episode.start_bins);
-        let mut sum = StartOutcomes::new(bins);
-        for e in &mut self.envs {
-            sum.add(&e.take_start_outcomes());
+    pub fn take_start_outcomes(&mut self) -> StartCounts {
+        let mut taken = self.envs.iter_mut().map(|e| e.take_start_outcomes());
+        let mut sum = taken.next().unwrap_or_default();
+        for counts in taken {
+            sum.add(&counts);
         }
         sum
     }

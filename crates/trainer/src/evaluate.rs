@@ -62,7 +62,6 @@ pub fn test_model(model: &EnvModel, secs: f64) -> sim::Result<Arc<EnvModel>> {
         time_limit_secs: secs,
         random_start: true,
         pose_termination_m: 0.0,
-        start_fall_boost: 0.0,
         ..model.episode.clone()
     };
     Ok(Arc::new(model.with_episode(episode)?))

@@ -74,7 +74,7 @@ pub struct TrainerState {
     /// Fall-weighted starts (`[episode] start_fall_boost > 0`): the decayed per-bin counts
     /// the start weights come from, so that a resumed run draws the starts this one would.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub start_fall_rates: Option<sim::StartFallRates>,
+    pub start_fall_rates: Option<sim::StartCounts>,
 }
 
 /// Iterations between saves of the resumable state (`state/`) and `latest.safetensors`: a
@@ -109,7 +109,7 @@ pub fn check(config_path: Option<&Path>, overrides: &[String]) -> Result<()> {
         ppo_cfg.preset,
         ppo_cfg.actor_hidden,
         ppo_cfg.critic_hidden,
-        cfg.train.num_envs * ppo_cfg.steps_per_env
+        cfg.samples_per_rollout(&ppo_cfg)
     );
     Ok(())
 }
@@ -456,9 +456,9 @@ impl<'c> Trainer<'c> {
         let rates = self
             .state
             .start_fall_rates
-            .get_or_insert_with(|| sim::StartFallRates::new(bins));
+            .get_or_insert_with(|| sim::StartCounts::new(bins));
         if rates.bins() != bins {
-            *rates = sim::StartFallRates::new(bins);
+            *rates = sim::StartCounts::new(bins);
         }
         self.envs
             .venv
