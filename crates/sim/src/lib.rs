@@ -39,6 +39,8 @@ pub use start_sampler::{StartCounts, StartWeights};
 pub use state::CharState;
 pub use termination::Done;
 pub use vec_env::VecEnv;
+#[doc(hidden)]
+pub use world::{BodyInertia, JointSpaceDynamics};
 pub use world::{GRAVITY_M_PER_S2, RootMode, SimWorld};
 
 #[cfg(test)]

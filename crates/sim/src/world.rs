@@ -61,6 +61,47 @@ pub struct TorqueReport {
     pub torque_nm: Vec<f32>,
 }
 
+/// The joint-space dynamics of a character at one state, as the physics engine computes
+/// them ([`SimWorld::joint_space_dynamics`]); test support, not part of the API.
+#[doc(hidden)]
+#[derive(Clone, Debug)]
+pub struct JointSpaceDynamics {
+    /// Number of generalized DoFs.
+    pub ndofs: usize,
+    /// The mass matrix, column-major (`ndofs × ndofs`).
+    pub mass: Vec<f32>,
+    /// The generalized forces of the motion (velocity products) and of gravity; no PD,
+    /// damping or contacts.
+    pub bias: Vec<f32>,
+    /// The generalized velocities.
+    pub velocity: Vec<f32>,
+    /// Per joint: its first generalized DoF (`None` for fixed joints and a pinned root).
+    pub first_dof: Vec<Option<usize>>,
+    /// Per joint with its own rigid body (`None` for fixed joints): that body's inertia.
+    pub body: Vec<Option<BodyInertia>>,
+    /// Gravity (m/s²).
+    pub gravity_m_per_s2: Vec3,
+}
+
+/// One rigid body's mass properties in the world ([`JointSpaceDynamics`]).
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug)]
+pub struct BodyInertia {
+    /// Mass (kg).
+    pub mass_kg: f32,
+    /// Centre of mass in the world (m).
+    pub com_m: Vec3,
+    /// Principal moments of inertia about the centre of mass (kg m²).
+    pub principal_kg_m2: Vec3,
+    /// Orientation of the principal axes in the world.
+    pub principal_axes: Quat,
+    /// The body frame's origin in the world (m): its joint's position, except for a free
+    /// root, whose frame sits at its centre of mass.
+    pub frame_origin_m: Vec3,
+    /// The body frame's orientation in the world: its joint's frame.
+    pub frame_rotation: Quat,
+}
+
 /// Whether the root moves freely or is held in place.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RootMode {
@@ -394,6 +435,60 @@ impl SimWorld {
                 }
             }
         }
+    }
+
+    /// The joint-space dynamics at the current state, from the engine's own code (test
+    /// support: `tests/joint_space_dynamics.rs` compares them with an independent
+    /// computation). Leaves the mass matrix factored for [`SimWorld::solve_mass_matrix`].
+    #[doc(hidden)]
+    pub fn joint_space_dynamics(&mut self) -> Option<JointSpaceDynamics> {
+        let gravity = self.world.gravity;
+        let w = &mut self.world;
+        let mb = w.multibody_joints.get_multibody_mut(self.multibody)?;
+        let (mass, bias) = mb.debug_joint_space_dynamics(&mut w.bodies, gravity);
+        let velocity = mb.generalized_velocity().iter().copied().collect();
+        let ndofs = mb.ndofs();
+        let mut first_dof = Vec::with_capacity(self.slots.len());
+        let mut body = Vec::with_capacity(self.slots.len());
+        for (j, slot) in self.slots.iter().enumerate() {
+            let own = slot.kind != JointKind::Fixed;
+            let moving = own && !(j == 0 && self.root_mode == RootMode::Pinned);
+            first_dof.push(moving.then_some(slot.assembly_id));
+            body.push(w.bodies.get(slot.body).filter(|_| own).map(|rb| {
+                BodyInertia {
+                    mass_kg: rb.mass(),
+                    com_m: rb.center_of_mass(),
+                    principal_kg_m2: rb.mass_properties().local_mprops.principal_inertia(),
+                    principal_axes: rb.rotation()
+                        * rb.mass_properties()
+                            .local_mprops
+                            .principal_inertia_local_frame,
+                    frame_origin_m: rb.translation(),
+                    frame_rotation: *rb.rotation(),
+                }
+            }));
+        }
+        Some(JointSpaceDynamics {
+            ndofs,
+            mass: mass.as_slice().to_vec(),
+            bias: bias.as_slice().to_vec(),
+            velocity,
+            first_dof,
+            body,
+            gravity_m_per_s2: gravity,
+        })
+    }
+
+    /// Solves `M x = rhs` in place with the engine's factorisation of the mass matrix of the
+    /// last [`SimWorld::joint_space_dynamics`] (test support).
+    #[doc(hidden)]
+    pub fn solve_mass_matrix(&self, rhs: &mut [f32]) {
+        let Some(mb) = self.world.multibody_joints.get_multibody(self.multibody) else {
+            return;
+        };
+        let mut b = rapier3d::na::DVector::from_column_slice(rhs);
+        mb.solve_augmented_mass(&mut b);
+        rhs.copy_from_slice(b.as_slice());
     }
 
     /// Per joint: whether its body touched the ground in the last step.
