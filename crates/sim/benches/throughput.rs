@@ -290,7 +290,7 @@ fn main() {
             100.0 * (1.0 / physics_share - 1.0)
         );
     }
-    for hz in [120.0, 150.0, 240.0, 300.0, 600.0, 1200.0] {
+    for hz in [30.0, 60.0, 90.0, 120.0, 240.0, 600.0, 1200.0] {
         let cfg = SimConfig {
             sim_hz: hz,
             ..SimConfig::default()

@@ -257,6 +257,8 @@ struct Trainer<'c> {
     meta: BTreeMap<String, String>,
     session_start: Instant,
     wall_before: f64,
+    /// libtorch's threads for the PPO update (the rollouts and tests run it on one).
+    update_threads: usize,
 }
 
 impl<'c> Trainer<'c> {
@@ -351,6 +353,7 @@ impl<'c> Trainer<'c> {
             meta,
             session_start: Instant::now(),
             wall_before,
+            update_threads: threads,
         })
     }
 
@@ -502,6 +505,7 @@ impl<'c> Trainer<'c> {
         let batch = self.rollout.to_batch(ppo_cfg.gamma, ppo_cfg.lambda);
         test_hooks::dump_batch(self.comm, iteration + 1, &batch)?;
         let t_update = Instant::now();
+        tch::set_num_threads(self.update_threads as i32);
         // The same permutation of the whole batch on every rank.
         let mut rng = Pcg64Mcg::seed_from_u64(iter_seed(self.seed, iteration, 5));
         self.agent
@@ -515,6 +519,7 @@ impl<'c> Trainer<'c> {
             .norm
             .update_all(&batch.obs, batch.len(), self.comm);
         self.agent.refresh_norm();
+        tch::set_num_threads(1);
         let update_secs = t_update.elapsed().as_secs_f64();
         self.update_start_rates();
         self.state.iteration += 1;
@@ -725,8 +730,14 @@ impl<'c> Trainer<'c> {
     }
 }
 
-/// Threads for the environments (rayon's global pool) and libtorch: `threads`, or when 0
-/// one per core this process may use, shared among the `local_ranks` ranks on this machine.
+/// Threads for the environments (rayon's global pool) and the PPO update (libtorch):
+/// `threads`, or when 0 one per core this process may use, shared among the `local_ranks`
+/// ranks on this machine.
+///
+/// libtorch runs on one thread outside the update (`Trainer::rollout_and_update` raises it for
+/// the update only): its OpenMP workers spin-wait for a while after every parallel region,
+/// and during a rollout, with a policy inference every control step, that spinning takes the
+/// cores from the environments' threads (docs/PERFORMANCE.md, "Training throughput").
 fn set_threads(threads: usize, local_ranks: usize) -> usize {
     let threads = if threads == 0 {
         cluster::default_threads(local_ranks)
@@ -737,7 +748,7 @@ fn set_threads(threads: usize, local_ranks: usize) -> usize {
     let _ = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build_global();
-    tch::set_num_threads(threads as i32);
+    tch::set_num_threads(1);
     threads
 }
 
