@@ -6,9 +6,11 @@
 # Usage: scripts/rate-study.sh [RATE...]     (default: 30 60 90 120)
 #   Trainings run two at a time, one thread each (the 2-core machine), into
 #   $RATE_STUDY_RUNS (default runs/rate_study)/walk_<rate>hz_s<seed>; a run whose folder
-#   has a saved state is resumed (`trainer --resume`). Learning is compared in samples,
-#   so the parallel runs' wall-clock does not enter the table. About 80 minutes for the
-#   default rates on the 2-core machine.
+#   has a saved state is resumed (`trainer --resume`), and one whose metrics reach the budget
+#   is left as it is (a finished run needs only its config.toml and metrics.jsonl). Learning
+#   is compared in samples, so the parallel runs' wall-clock does not enter the table. A
+#   120 Hz run takes about 30 minutes beside another on the 2-core machine, lower rates less;
+#   the default rates about two hours in all.
 #   scripts/rate-study.sh --table   prints the table of the runs there.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -39,6 +41,13 @@ train() {
   local hz=$1 seed=$2
   local name=walk_${hz}hz_s$seed
   local dir=$runs/$name
+  if [ -f "$dir/metrics.jsonl" ] && python3 -c '
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip().endswith("}")]
+sys.exit(0 if rows and rows[-1]["samples"] >= 4_096_000 else 1)' "$dir/metrics.jsonl"; then
+    echo "rate-study: $name is finished"
+    return
+  fi
   if [ -f "$dir/state/trainer.json" ]; then
     "$trainer" --resume "$dir" >"$dir.log" 2>&1
   else

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """The table of scripts/rate-study.sh: per physics rate, the walk's test NR at 4 M samples
-(median and range over seeds) and the samples to its first test NR >= 0.8.
+(the first test at or past 4 M; median and range over seeds) and the samples to its first
+test NR >= 0.8.
 
 Usage: scripts/rate_study_table.py RUNS_DIR   (run folders named walk_<hz>hz_s<seed>)
 """
@@ -22,9 +23,9 @@ def read(run: Path):
             except json.JSONDecodeError:
                 pass  # a torn last line of a run in progress
     tests = [r for r in rows if r.get("tested") and isinstance(r.get("normalized_return"), (int, float))]
-    # NR at 4 M samples: the last test at or before 4 M + one iteration's samples.
-    near = [r for r in tests if r["samples"] <= AT_SAMPLES + 8192 * 2]
-    nr = near[-1]["normalized_return"] if near and near[-1]["samples"] >= AT_SAMPLES - 8192 * 26 else None
+    # NR at 4 M samples: the first test at or past 4 M samples (the run's last, at 4.1 M).
+    past = [r for r in tests if r["samples"] >= AT_SAMPLES]
+    nr = past[0]["normalized_return"] if past else None
     to08 = next((r["samples"] for r in tests if r["normalized_return"] >= 0.8), None)
     sps = [r["samples_per_s"] for r in rows if not r.get("tested") and r.get("iteration", 0) > 1]
     return nr, to08, (statistics.median(sps) if sps else None), (rows[-1]["samples"] if rows else 0)
