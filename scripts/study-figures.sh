@@ -62,7 +62,7 @@ sel fig2 && figure fig2 "$run_early" --headless "$run_early" --every 0.5 --count
   --out "$out/fig2_run_2.2M.png"
 sel fig3 && figure fig3 "$study/run" --headless "$study/run" "${strip[@]}" --out "$out/fig3_run_final.png"
 sel fig4 && figure fig4 "$heavy_early" --headless "$heavy_early" "${strip[@]}" --out "$out/fig4_heavy_hip_1.3M.png"
-# The shipped heavy hip (session 17) falls within 0.7-2.2 s when started at the clip's very
+# The shipped heavy hip falls within 0.7-2.2 s when started at the clip's very
 # beginning (phases 0-0.008), and runs the whole 20 s from every later start tried
 # (phases 0.009-0.99, docs/STUDY.md); Figures 5 and 6 start at phase 0.02, clear of that
 # band, both rows of Figure 6 alike.

@@ -17,7 +17,7 @@ pub struct MetricsRow {
     pub iteration: u64,
     /// Samples (control steps) so far, the normaliser's first rollout included.
     pub samples: u64,
-    /// Wall-clock seconds of training so far, over all sessions.
+    /// Wall-clock seconds of training so far, summed over every start and resume of the run.
     pub wall_secs: f64,
     /// Samples per second of this iteration, end to end.
     #[serde(default, deserialize_with = "nan_if_null")]
@@ -46,7 +46,7 @@ pub struct MetricsRow {
     pub fall_rate: f64,
     /// Pose terminations among the episode ends of this iteration (a part of `fall_rate`:
     /// episodes ended only because a body strayed beyond `[episode] pose_termination_m`);
-    /// `None` in rows of runs trained before it was recorded (session 11).
+    /// `None` in rows written by trainers that did not record it yet.
     #[serde(default)]
     pub pose_termination_rate: Option<f64>,
     /// Episodes that exploded (left out of the batch).

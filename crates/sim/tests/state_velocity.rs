@@ -1,16 +1,16 @@
 //! The state's velocities belong to the same instant as its positions.
 //!
 //! - Free fall from rest: after n physics steps of semi-implicit Euler, the centre of mass
-//!   moves at v = −g·n·dt exactly (internal joint forces cancel in the sum). Until session 4
-//!   `SimWorld::read_state` reported −g·(n − 1)·dt: rapier copies a multibody link's velocity
-//!   into its rigid body only at the start of the next step, and the state read that copy.
+//!   moves at v = −g·n·dt exactly (internal joint forces cancel in the sum). A state read from
+//!   the rigid bodies' own velocities would report −g·(n − 1)·dt: rapier copies a multibody link's velocity
+//!   into its rigid body only at the start of the next step.
 //! - Tumbling in the air: every body's position, differenced over one physics step, moves at
 //!   the velocity the state reports (semi-implicit Euler: `x_n − x_{n−1} = dt·v_n`, exact for
 //!   translation; the remaining error is the rotation's chord against its tangent, about
-//!   `ω²·r·dt/2` < 0.02 m/s here). Until session 5 the root body's frame sat at the root
-//!   joint, 0.07 m below the pelvis's centre of mass, and rapier's free root moved that origin
-//!   with the velocity its mass matrix treats as the centre of mass's: while the root turned,
-//!   every body drifted from its reported velocity by `ω × 0.07 m` (0.32 m/s here, at 5 rad/s).
+//!   `ω²·r·dt/2` < 0.02 m/s here). With the root body's frame at the root
+//!   joint instead, 0.07 m below the pelvis's centre of mass, and rapier's free root moved that origin
+//!   with the velocity its mass matrix treats as the centre of mass's: while the root turns,
+//!   every body drifts from its reported velocity by `ω × 0.07 m` (0.32 m/s here, at 5 rad/s).
 #![allow(clippy::unwrap_used, reason = "test code")]
 
 mod common;

@@ -69,7 +69,7 @@ pub fn checkpoint_meta(
 
 /// The configuration as config.toml stores it: the character and clip paths written so that
 /// the run folder stays valid when moved (see `runspec::paths::portable`). The checkpoints'
-/// hash and clip name come from it, so that they are the same in every session of a run,
+/// hash and clip name come from it, so that they are the same in every start and resume of a run,
 /// wherever it was started from.
 pub fn portable(cfg: &RunConfig, run_dir: &Path) -> RunConfig {
     let mut spec = cfg.env_spec();

@@ -63,7 +63,7 @@ pub struct TrainerState {
     pub iteration: u64,
     /// Samples (control steps) trained on.
     pub samples: u64,
-    /// Wall-clock seconds of training so far (over all sessions).
+    /// Wall-clock seconds of training so far (summed over every start and resume).
     pub wall_secs: f64,
     /// Best test return so far.
     pub best_test_return: Option<f64>,

@@ -104,7 +104,7 @@ fn ten_hard_kills_lose_at_most_one_save_interval_and_the_run_finishes() {
     };
     let run = dir.join("runs/smoke");
     // Kill moments from a fixed linear congruential sequence: after 3-22 more metrics lines
-    // than the last session left (13-32 for a fresh run), plus 0-99 ms, so that kills fall at random points of an
+    // than the previous start left (13-32 for a fresh run), plus 0-99 ms, so that kills fall at random points of an
     // iteration (rollout, update, test, metrics and checkpoint writes) whatever the speed.
     let mut x: u64 = 12345;
     let mut next = || {

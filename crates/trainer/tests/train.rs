@@ -153,7 +153,7 @@ fn pose_terminations_are_counted_in_the_metrics() {
 fn eval_keeps_the_training_pose_termination_on_request() {
     // The shipped repaired jump hop trained with pose_termination_m = 1 and falls after a hop
     // or two, drifting from its clip first: kept in the test, the 1 m limit ends its episodes
-    // sooner (measured session 14, the 32 episodes of seed 12345: 54.4 steps without, 41.0
+    // sooner (measured on the 32 episodes of seed 12345: 54.4 steps without, 41.0
     // with, all 32 ended by the limit).
     let row = repo().join("data/study/jump_hop_repaired");
     let eval = |extra: &[&str]| -> serde_json::Value {
