@@ -6,7 +6,7 @@
 # the PATH, works as well: rsmpi builds against whichever mpicc it finds.
 #   scripts/setup-mpi.sh [--check]
 # Then: cargo build --release -p trainer --features mpi
-#       mpirun -n 2 target/release/trainer data/runs/walk.toml   (README, "Training on a cluster")
+#       mpirun -n 2 target/release/trainer data/runs/walk.toml   (docs/USAGE.md, "Training on a cluster")
 set -euo pipefail
 # With recommendations: openmpi-bin's include ssh (mpirun's launcher for other machines).
 . "$(dirname "${BASH_SOURCE[0]}")/apt-ensure.sh"

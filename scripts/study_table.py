@@ -5,7 +5,7 @@ For each row: the study's samples and NR; ours: samples and wall-clock of the sh
 checkpoint (the last line of metrics.jsonl), NR of `trainer eval` (eval.json: 32 episodes,
 seed 12345), the samples and wall-clock at which the training's own test phase first
 reached the study's NR (the walk: 0.9), success rate and MPJPE. A row not shipped yet is
-listed as such, or, when its run is committed in progress beside STUDY_DIR (data/progress),
+listed as such, or, when its run is committed in progress (runs-in-progress/ROW),
 as in training with its samples so far, its budget and its last test.
 
 Usage: scripts/study_table.py [STUDY_DIR]   (default data/study)
@@ -14,6 +14,9 @@ import json
 import re
 import sys
 from pathlib import Path
+
+# Trainings that span stops, committed so that they resume (runs-in-progress/README.md).
+IN_PROGRESS = Path(__file__).resolve().parent.parent / "runs-in-progress"
 
 # (row, label, the study's samples, the study's NR or the row's bar)
 ROWS = [
@@ -59,7 +62,7 @@ def row_line(study, row, label, study_samples, target):
     )
     cmd = f"`scripts/study.sh {row}`"
     if not (folder / "eval.json").is_file():
-        return f"| {label} | {study_col} | {in_progress(study.parent / 'progress' / row)} | | | | | {cmd} |"
+        return f"| {label} | {study_col} | {in_progress(IN_PROGRESS / row)} | | | | | {cmd} |"
     ev = json.loads((folder / "eval.json").read_text())
     lines = [json.loads(l) for l in (folder / "metrics.jsonl").read_text().splitlines() if l]
     last = lines[-1]

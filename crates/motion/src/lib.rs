@@ -12,7 +12,8 @@
 //!   incomplete ([`hop_repair`]).
 //!
 //! # What this crate does not do
-//! No physics, no learning, no rendering: it depends on glam, serde and thiserror only.
+//! No physics, no learning, no rendering: it depends on glam, serde, serde_json, toml, thiserror and the
+//! workspace's atomic_write only.
 //!
 //! # Conventions
 //! Metres, kilograms, seconds, radians. y is up, characters face +x, +z is their right.

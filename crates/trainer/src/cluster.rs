@@ -38,7 +38,7 @@ pub fn init() -> Result<Box<dyn Collective>> {
 fn start_mpi(n: usize) -> Result<Box<dyn Collective>> {
     anyhow::bail!(
         "started by an MPI launcher as one of {n} ranks, but this trainer was built without \
-         MPI; build it with `cargo build --release -p trainer --features mpi` (see README, \
+         MPI; build it with `cargo build --release -p trainer --features mpi` (see docs/USAGE.md, \
          \"Training on a cluster\")"
     )
 }

@@ -80,7 +80,7 @@ impl Watch {
 }
 
 impl Session {
-    /// Whether this session follows its run: opened on a run folder (or its
+    /// Whether it follows its run: opened on a run folder (or its
     /// `latest.safetensors`), whose latest checkpoint the trainer replaces as it trains.
     pub fn follows_training(&self) -> bool {
         match &self.source {
