@@ -5,16 +5,20 @@
 # (the highest return of the training's own test phases, whose start times differ from
 # eval's; a second policy to look at, not the row's), and eval.json (`trainer eval --json`
 # of latest, 32 episodes, seed 12345). The copy is a run folder that `trainer eval` and the
-# viewer read.
+# viewer read. Each SEED_RUN_DIR (another seed of the same row) adds its config.toml,
+# metrics.jsonl and eval.json under DEST_DIR/seeds/<its train.seed>/.
 #
-# Usage: scripts/study-ship.sh RUN_DIR DEST_DIR
+# Usage: scripts/study-ship.sh RUN_DIR DEST_DIR [SEED_RUN_DIR...]
 # Environment: TRAINER, a trainer binary to evaluate with (default: `cargo run --release`).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-[ "$#" -eq 2 ] || { echo "usage: scripts/study-ship.sh RUN_DIR DEST_DIR" >&2; exit 2; }
+[ "$#" -ge 2 ] || { echo "usage: scripts/study-ship.sh RUN_DIR DEST_DIR [SEED_RUN_DIR...]" >&2; exit 2; }
 src=$1 dest=$2
-for f in config.toml metrics.jsonl checkpoints/latest.safetensors; do
-  [ -f "$src/$f" ] || { echo "study-ship: $src/$f is missing (is $src a finished run folder?)" >&2; exit 1; }
+shift 2
+for run in "$src" "$@"; do
+  for f in config.toml metrics.jsonl checkpoints/latest.safetensors; do
+    [ -f "$run/$f" ] || { echo "study-ship: $run/$f is missing (is $run a finished run folder?)" >&2; exit 1; }
+  done
 done
 mkdir -p "$(dirname "$dest")"
 # Beside the destination (a rename within one file system); a hidden name, so that nothing
@@ -34,6 +38,13 @@ else
   eval_cmd=(cargo run --release --locked --quiet -p trainer --)
 fi
 "${eval_cmd[@]}" eval "$tmp" --json --episodes 32 --seed 12345 > "$tmp/eval.json"
+for run in "$@"; do
+  seed=$(sed -n 's/^seed = \([0-9]*\)$/\1/p' "$run/config.toml" | head -n 1)
+  [ -n "$seed" ] || { echo "study-ship: $run/config.toml has no [train] seed" >&2; exit 1; }
+  mkdir -p "$tmp/seeds/$seed"
+  cp "$run/config.toml" "$run/metrics.jsonl" "$tmp/seeds/$seed/"
+  "${eval_cmd[@]}" eval "$run" --json --episodes 32 --seed 12345 > "$tmp/seeds/$seed/eval.json"
+done
 rm -rf "$dest"
 mv "$tmp" "$dest"
 trap - EXIT
