@@ -1,15 +1,16 @@
 #!/usr/bin/env python3
 """The docs check of scripts/check_docs.sh (run that; it finds the trainer binary).
 
-Checks, over README.md, ARCHITECTURE.md, docs/, patches/ and every .md under data/:
+Checks, over README.md, ARCHITECTURE.md, docs/, patches/, runs-in-progress/ and every .md
+under data/:
   1. every `scripts/...` and `data/...` path they name exists (a clip that
      scripts/setup-data.sh fetches counts when data/motions/SHA256SUMS lists it; a path with a
      placeholder such as <row>, ROW, N or * is not checked);
   2. every trainer subcommand and flag they name is accepted: the subcommand is listed by
      `trainer --help` and the flag appears in its `--help`;
   3. every embedded picture (![...](file)) exists and is not empty;
-and, over every .md, .rs and .toml file under README.md, ARCHITECTURE.md, docs/, data/ and
-crates/: none of the lab-notebook wording ("session N", "this / last / next / earlier /
+and, over every .md, .rs and .toml file under README.md, ARCHITECTURE.md, docs/, data/,
+crates/ and runs-in-progress/: none of the lab-notebook wording ("session N", "this / last / next / earlier /
 previous / each session", numbered attempts).
 
 Usage: scripts/check_docs.py TRAINER_BINARY
@@ -22,8 +23,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = [ROOT / "README.md", ROOT / "ARCHITECTURE.md"] + sorted((ROOT / "docs").rglob("*.md")) \
-    + sorted((ROOT / "patches").rglob("*.md")) + sorted((ROOT / "data").rglob("*.md"))
-WORDING_ROOTS = [ROOT / "README.md", ROOT / "ARCHITECTURE.md", ROOT / "docs", ROOT / "data", ROOT / "crates"]
+    + sorted((ROOT / "patches").rglob("*.md")) + sorted((ROOT / "data").rglob("*.md")) \
+    + sorted((ROOT / "runs-in-progress").glob("*.md"))
+WORDING_ROOTS = [ROOT / "README.md", ROOT / "ARCHITECTURE.md", ROOT / "docs", ROOT / "data", ROOT / "crates",
+                 ROOT / "runs-in-progress"]
 WORDING = re.compile(
     r"\bsessions? \d+|\b(this|last|next|earlier|previous|each) session\b"
     r"|\battempts? (no\.? ?)?\d+\b|\b(first|second|third|fourth) (attempt|try|round)\b",

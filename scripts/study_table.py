@@ -192,8 +192,10 @@ def main():
         if row == "jump_hop_repaired":
             for key, least in HOP_BARS.items():
                 v = f.eval.get(key)
-                if v is None or v < least:
-                    why.append(f"{key} {v if v is None else round(v, 3)} < {least}")
+                if v is None:
+                    why.append(f"no {key} in the eval report")
+                elif v < least:
+                    why.append(f"{key} {v:.3f} < {least}")
             if f.eval["falls"] != 0:
                 why.append(f"{f.eval['falls']} falls")
         if bar:
