@@ -3,9 +3,11 @@
 //! (the study's jump-hop character "never left the ground"; this is how that is measured).
 //!
 //! A character is airborne while the lowest point of every body's shape is more than
-//! [`AIRBORNE_CLEARANCE_M`] above the ground (y = 0). The peak root height is measured above
-//! the standing root height: the root joint's height in the rest pose with the lowest point
-//! on the ground.
+//! [`AIRBORNE_CLEARANCE_M`] above the ground (y = 0). *Flight* is stricter: the lowest point
+//! more than [`FLIGHT_CLEARANCE_M`] up, counted only in unbroken spans of at least
+//! [`FLIGHT_MIN_SPAN_SECS`], so that a stumble or a foot grazing the ground does not count as
+//! a hop. The peak root height is measured above the standing root height: the root joint's
+//! height in the rest pose with the lowest point on the ground.
 
 use crate::character::Character;
 use crate::clip::MotionClip;
@@ -23,6 +25,13 @@ pub const GRAVITY_M_PER_S2: f32 = 9.8;
 /// height a foot clears in a hop.
 pub const AIRBORNE_CLEARANCE_M: f32 = 0.02;
 
+/// Clearance (m) above which a character is in flight ([`Flight::flight_secs_per_cycle`]).
+pub const FLIGHT_CLEARANCE_M: f32 = 0.03;
+
+/// The shortest unbroken span (s) of samples above [`FLIGHT_CLEARANCE_M`] that counts as
+/// flight.
+pub const FLIGHT_MIN_SPAN_SECS: f64 = 0.1;
+
 /// Sampling rate (Hz) of [`clip_flight`]: DeepMimic's 30 Hz control rate, the rate at which
 /// the simulated character is observed.
 pub const FLIGHT_SAMPLE_HZ: f64 = 30.0;
@@ -34,6 +43,9 @@ pub struct Flight {
     pub airborne_secs_per_cycle: f64,
     /// Fraction of the observed time airborne.
     pub airborne_fraction: f64,
+    /// Time in flight per cycle of the clip (s): the samples in unbroken spans of at least
+    /// [`FLIGHT_MIN_SPAN_SECS`] above [`FLIGHT_CLEARANCE_M`], × clip duration / time observed.
+    pub flight_secs_per_cycle: f64,
     /// The highest root height above standing (m).
     pub peak_root_height_m: f64,
 }
@@ -56,13 +68,37 @@ pub fn lowest_point_m(character: &Character, world_from_body: &[Transform]) -> f
         .fold(f32::INFINITY, f32::min)
 }
 
-/// Accumulates [`Flight`] from samples at a fixed rate.
+/// What a [`FlightMeter`] has counted: what adds up over meters (one per episode, or per
+/// rank).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FlightCounts {
+    /// Samples.
+    pub samples: u64,
+    /// Of those, airborne ([`AIRBORNE_CLEARANCE_M`]).
+    pub airborne: u64,
+    /// Of those, in flight: in unbroken spans of at least [`FLIGHT_MIN_SPAN_SECS`] above
+    /// [`FLIGHT_CLEARANCE_M`] (a span still open at the last sample counts when it is long
+    /// enough already).
+    pub flight: u64,
+}
+
+impl std::ops::AddAssign for FlightCounts {
+    fn add_assign(&mut self, other: Self) {
+        self.samples += other.samples;
+        self.airborne += other.airborne;
+        self.flight += other.flight;
+    }
+}
+
+/// Accumulates [`Flight`] from one stream of samples at a fixed rate (one episode: the
+/// flight spans run from one sample to the next).
 #[derive(Clone, Debug)]
 pub struct FlightMeter {
     standing_root_m: f32,
     dt_secs: f64,
-    samples: u64,
-    airborne: u64,
+    counts: FlightCounts,
+    /// Samples in the current unbroken span above [`FLIGHT_CLEARANCE_M`].
+    span: u64,
     peak_root_m: f32,
 }
 
@@ -72,43 +108,73 @@ impl FlightMeter {
         Self {
             standing_root_m: standing_root_height_m(character),
             dt_secs,
-            samples: 0,
-            airborne: 0,
+            counts: FlightCounts::default(),
+            span: 0,
             peak_root_m: f32::NEG_INFINITY,
         }
     }
 
+    /// The fewest samples of `dt_secs` that make a span of [`FLIGHT_MIN_SPAN_SECS`] (3 at
+    /// 30 Hz).
+    fn min_span_samples(&self) -> u64 {
+        ((FLIGHT_MIN_SPAN_SECS / self.dt_secs - 1e-9).ceil() as u64).max(1)
+    }
+
     /// One sample: the character's lowest point and root joint height (m).
     pub fn add(&mut self, lowest_point_m: f32, root_height_m: f32) {
-        self.samples += 1;
+        self.counts.samples += 1;
         if lowest_point_m > AIRBORNE_CLEARANCE_M {
-            self.airborne += 1;
+            self.counts.airborne += 1;
+        }
+        if lowest_point_m > FLIGHT_CLEARANCE_M {
+            self.span += 1;
+        } else {
+            self.close_span();
         }
         self.peak_root_m = self.peak_root_m.max(root_height_m);
     }
 
-    /// Samples so far and how many of them were airborne.
-    pub fn counts(&self) -> (u64, u64) {
-        (self.samples, self.airborne)
+    /// Ends the current span above [`FLIGHT_CLEARANCE_M`], counting it when long enough.
+    fn close_span(&mut self) {
+        if self.span >= self.min_span_samples() {
+            self.counts.flight += self.span;
+        }
+        self.span = 0;
+    }
+
+    /// What the meter has counted (a span still open counts when it is long enough).
+    pub fn counts(&self) -> FlightCounts {
+        let open = if self.span >= self.min_span_samples() {
+            self.span
+        } else {
+            0
+        };
+        FlightCounts {
+            flight: self.counts.flight + open,
+            ..self.counts
+        }
     }
 
     /// Adds the counts of another meter ([`FlightMeter::counts`]), for a measurement made
-    /// in parts; the peak is not carried.
-    pub fn add_counts(&mut self, samples: u64, airborne: u64) {
-        self.samples += samples;
-        self.airborne += airborne;
+    /// in parts; the peak is not carried. The current span is closed first, so spans do not
+    /// join across parts.
+    pub fn add_counts(&mut self, other: FlightCounts) {
+        self.close_span();
+        self.counts += other;
     }
 
     /// The statistics, with cycles of `cycle_secs`; all zero before the first sample.
     pub fn flight(&self, cycle_secs: f64) -> Flight {
-        if self.samples == 0 {
+        let counts = self.counts();
+        if counts.samples == 0 {
             return Flight::default();
         }
-        let observed_secs = self.samples as f64 * self.dt_secs;
-        let airborne_secs = self.airborne as f64 * self.dt_secs;
+        let per_cycle =
+            |n: u64| n as f64 * self.dt_secs * cycle_secs / (counts.samples as f64 * self.dt_secs);
         Flight {
-            airborne_secs_per_cycle: airborne_secs * cycle_secs / observed_secs,
-            airborne_fraction: self.airborne as f64 / self.samples as f64,
+            airborne_secs_per_cycle: per_cycle(counts.airborne),
+            airborne_fraction: counts.airborne as f64 / counts.samples as f64,
+            flight_secs_per_cycle: per_cycle(counts.flight),
             peak_root_height_m: f64::from(self.peak_root_m - self.standing_root_m),
         }
     }

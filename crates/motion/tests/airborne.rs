@@ -66,3 +66,48 @@ fn rising_clip_by_hand() {
         "{f:?}"
     );
 }
+
+#[test]
+fn flight_counts_only_long_spans_by_hand() {
+    // At 30 Hz a flight span needs 3 samples (0.1 s) more than 3 cm up. The lowest points:
+    // 2 samples up (too short), 1 down, 3 up (counts), 1 at 2.5 cm (airborne, not flight),
+    // then 4 up that are still open at the end (count).
+    let c = common::humanoid();
+    let stand = standing_root_height_m(&c);
+    let lowest = [
+        0.05, 0.05, 0.0, 0.04, 0.04, 0.04, 0.025, 0.06, 0.06, 0.06, 0.06,
+    ];
+    let mut m = FlightMeter::new(&c, 1.0 / 30.0);
+    for y in lowest {
+        m.add(y, stand);
+    }
+    let counts = m.counts();
+    assert_eq!(
+        (counts.samples, counts.airborne, counts.flight),
+        (11, 10, 7)
+    );
+    // Per 1.1 s cycle over the 11 samples (11/30 s observed): 7/30 s × 1.1 / (11/30) = 0.7 s.
+    let f = m.flight(1.1);
+    assert!((f.flight_secs_per_cycle - 0.7).abs() < 1e-9, "{f:?}");
+    // Parts do not join: two meters of 2 samples up each add no flight.
+    let mut a = FlightMeter::new(&c, 1.0 / 30.0);
+    let mut b = FlightMeter::new(&c, 1.0 / 30.0);
+    for _ in 0..2 {
+        a.add(0.05, stand);
+        b.add(0.05, stand);
+    }
+    a.add_counts(b.counts());
+    assert_eq!(a.counts().flight, 0);
+}
+
+#[test]
+fn rising_clip_flight_by_hand() {
+    // Rising 0.25 m over 1 s at 30 Hz: the lowest point 0.25·i/30 is above 3 cm from i = 4
+    // (3.33 cm; i = 3 gives 2.5 cm), one unbroken span of 26 samples: 26/30 s of the cycle.
+    let c = common::humanoid();
+    let f = clip_flight(&c, &rising_clip(0.25, 1.0)).unwrap();
+    assert!(
+        (f.flight_secs_per_cycle - 26.0 / 30.0).abs() < 1e-9,
+        "{f:?}"
+    );
+}

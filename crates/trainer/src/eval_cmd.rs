@@ -145,6 +145,13 @@ pub fn run(args: &Args) -> Result<()> {
             1000.0 * motion::airborne::AIRBORNE_CLEARANCE_M
         );
         println!(
+            "flight per cycle   {:.3} s  (clip {:.3} s; every body {} mm up, spans of {} s or more)",
+            report.flight_secs_per_cycle,
+            report.clip_flight_secs_per_cycle,
+            1000.0 * motion::airborne::FLIGHT_CLEARANCE_M,
+            motion::airborne::FLIGHT_MIN_SPAN_SECS
+        );
+        println!(
             "peak root height   {:.3} m above standing  (clip {:.3} m)",
             report.peak_root_height_m, report.clip_peak_root_height_m
         );

@@ -43,6 +43,14 @@ pub struct EvalReport {
     pub airborne_secs_per_cycle: f64,
     /// The same for the clip itself, played kinematically over one cycle.
     pub clip_airborne_secs_per_cycle: f64,
+    /// Time the simulated character is in flight per cycle of the clip (s): every body at
+    /// least 3 cm above the ground, counted only in unbroken spans of at least 0.1 s (rule:
+    /// `motion::airborne`), over all test steps.
+    #[serde(default)]
+    pub flight_secs_per_cycle: f64,
+    /// The same for the clip itself, played kinematically over one cycle.
+    #[serde(default)]
+    pub clip_flight_secs_per_cycle: f64,
     /// The simulated root's highest point above standing (m), averaged over episodes.
     pub peak_root_height_m: f64,
     /// The clip's root's highest point above standing (m).
@@ -116,7 +124,7 @@ pub fn evaluate_part(
     let mut pose_ended = vec![false; n];
     let mut strayed = vec![false; n];
     let c = &model.character;
-    let mut tally = Tally::new(c, model.control_dt_secs());
+    let mut tally = Tally::new(c, model.control_dt_secs(), n);
     // Per episode, the root's highest point (m).
     let mut peak_root_m = vec![f32::NEG_INFINITY; n];
     while active.iter().any(|x| *x) {
@@ -133,7 +141,7 @@ pub fn evaluate_part(
             ret[i] += f64::from(info.reward.total);
             len[i] += 1;
             let s = envs[i].state();
-            let body_err_m = tally.add(c, s, envs[i].reference().state());
+            let body_err_m = tally.add(c, i, s, envs[i].reference().state());
             peak_root_m[i] = peak_root_m[i].max(s.root_pos_m().y);
             if len[i] > 1 && body_err_m > STRAYED_BODY_ERR_M {
                 strayed[i] = true;
@@ -147,7 +155,7 @@ pub fn evaluate_part(
         }
     }
     let standing_m = motion::airborne::standing_root_height_m(c);
-    let (flight_samples, flight_airborne) = tally.flight.counts();
+    let flight = tally.flight_counts();
     let count = |v: &[bool]| v.iter().filter(|x| **x).count() as f64;
     Ok(EvalSums {
         episodes: episodes as f64,
@@ -167,8 +175,9 @@ pub fn evaluate_part(
         mpjpe_local_m: tally.mpjpe_local_sum_m,
         lateral_m: tally.lateral_sum_m,
         lateral_sq_m2: tally.lateral_sq_m2,
-        flight_samples: flight_samples as f64,
-        flight_airborne: flight_airborne as f64,
+        flight_samples: flight.samples as f64,
+        flight_airborne: flight.airborne as f64,
+        flight_spans: flight.flight as f64,
     })
 }
 
@@ -206,6 +215,8 @@ pub struct EvalSums {
     pub flight_samples: f64,
     /// Of those, airborne.
     pub flight_airborne: f64,
+    /// Of those, in flight (spans of at least 0.1 s at least 3 cm up).
+    pub flight_spans: f64,
 }
 
 impl EvalSums {
@@ -227,6 +238,7 @@ impl EvalSums {
             self.flight_samples,
             self.flight_airborne,
             self.pose_terminations,
+            self.flight_spans,
         ]
     }
 
@@ -249,6 +261,7 @@ impl EvalSums {
             flight_samples: g(12),
             flight_airborne: g(13),
             pose_terminations: g(14),
+            flight_spans: g(15),
         }
     }
 
@@ -262,7 +275,11 @@ impl EvalSums {
         let k = self.episodes.max(1.0);
         let mean_return = self.ret / k;
         let mut meter = motion::airborne::FlightMeter::new(c, model.control_dt_secs());
-        meter.add_counts(self.flight_samples as u64, self.flight_airborne as u64);
+        meter.add_counts(motion::airborne::FlightCounts {
+            samples: self.flight_samples as u64,
+            airborne: self.flight_airborne as u64,
+            flight: self.flight_spans as u64,
+        });
         let sim_flight = meter.flight(model.clip.duration_secs());
         let err_n = self.steps.max(1.0);
         let clip_flight = motion::airborne::clip_flight(c, &model.clip)
@@ -281,6 +298,8 @@ impl EvalSums {
             mpjpe_local_mm: 1000.0 * self.mpjpe_local_m / err_n,
             airborne_secs_per_cycle: sim_flight.airborne_secs_per_cycle,
             clip_airborne_secs_per_cycle: clip_flight.airborne_secs_per_cycle,
+            flight_secs_per_cycle: sim_flight.flight_secs_per_cycle,
+            clip_flight_secs_per_cycle: clip_flight.flight_secs_per_cycle,
             peak_root_height_m: self.peak_root_above_standing_m / k,
             clip_peak_root_height_m: clip_flight.peak_root_height_m,
             com_lateral_offset_m: self.lateral_m / err_n,
@@ -304,28 +323,44 @@ struct Tally {
     /// square, summed.
     lateral_sum_m: f64,
     lateral_sq_m2: f64,
-    /// Airborne time of the simulated character.
-    flight: motion::airborne::FlightMeter,
+    /// Airborne time and flight of the simulated character, one meter per episode (flight
+    /// spans run within an episode).
+    flight: Vec<motion::airborne::FlightMeter>,
     /// Scratch: the bodies' transforms.
     bodies: Vec<motion::Transform>,
 }
 
 impl Tally {
-    fn new(c: &motion::Character, control_dt_secs: f64) -> Self {
+    fn new(c: &motion::Character, control_dt_secs: f64, episodes: usize) -> Self {
         Self {
             steps: 0,
             mpjpe_sum_m: 0.0,
             mpjpe_local_sum_m: 0.0,
             lateral_sum_m: 0.0,
             lateral_sq_m2: 0.0,
-            flight: motion::airborne::FlightMeter::new(c, control_dt_secs),
+            flight: vec![motion::airborne::FlightMeter::new(c, control_dt_secs); episodes],
             bodies: vec![motion::Transform::default(); c.num_joints()],
         }
     }
 
-    /// Adds one step of simulated state `s` against the reference `r`; returns the step's
-    /// mean body-position error (m).
-    fn add(&mut self, c: &motion::Character, s: &sim::CharState, r: &sim::CharState) -> f64 {
+    /// The flight counts of every episode, added up.
+    fn flight_counts(&self) -> motion::airborne::FlightCounts {
+        let mut sum = motion::airborne::FlightCounts::default();
+        for m in &self.flight {
+            sum += m.counts();
+        }
+        sum
+    }
+
+    /// Adds one step of episode `episode`'s simulated state `s` against the reference `r`;
+    /// returns the step's mean body-position error (m).
+    fn add(
+        &mut self,
+        c: &motion::Character,
+        episode: usize,
+        s: &sim::CharState,
+        r: &sim::CharState,
+    ) -> f64 {
         let nj = c.num_joints();
         let (mut g, mut l, mut body) = (0.0f64, 0.0f64, 0.0f64);
         for j in 0..nj {
@@ -340,7 +375,9 @@ impl Tally {
             t.rotation = *q;
         }
         let lowest_m = motion::airborne::lowest_point_m(c, &self.bodies);
-        self.flight.add(lowest_m, s.root_pos_m().y);
+        if let Some(m) = self.flight.get_mut(episode) {
+            m.add(lowest_m, s.root_pos_m().y);
+        }
         let right = motion::math::heading_rot(r.root_rot()) * glam::Vec3::Z;
         let lateral_m = f64::from((s.com_m(c) - r.com_m(c)).dot(right));
         self.lateral_sum_m += lateral_m;
