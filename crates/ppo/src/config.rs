@@ -59,264 +59,139 @@ pub enum DeviceKind {
     Cuda,
 }
 
-/// `[ppo]` as written in run.toml: a preset and optional overrides.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PpoConfig {
-    /// Preset the unset values come from. Default `fast`.
-    pub preset: Preset,
-    /// Where the networks live: `cpu` (default) or `cuda`.
-    pub device: DeviceKind,
+/// Declares every PPO hyperparameter once, in one table: its documentation, its type and its
+/// value in each preset. From the table come [`PpoConfig`] (the `[ppo]` section of a
+/// run.toml: a preset and an optional override per key, the key being the field's name),
+/// [`Resolved`] (every value set), [`Resolved::preset`] and the overrides' merge.
+macro_rules! hyperparameters {
+    ($(
+        $(#[doc = $doc:literal])+
+        $name:ident: $ty:ty = { paper: $paper:expr, fast: $fast:expr $(,)? }
+    ),+ $(,)?) => {
+        /// `[ppo]` as written in run.toml: a preset and optional overrides.
+        #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+        #[serde(default, deny_unknown_fields)]
+        pub struct PpoConfig {
+            /// Preset the unset values come from. Default `fast`.
+            pub preset: Preset,
+            /// Where the networks live: `cpu` (default) or `cuda`.
+            pub device: DeviceKind,
+            $( $(#[doc = $doc])+ pub $name: Option<$ty>, )+
+        }
+
+        impl Default for PpoConfig {
+            fn default() -> Self {
+                Self { preset: Preset::Fast, device: DeviceKind::Cpu, $( $name: None, )+ }
+            }
+        }
+
+        /// Every PPO value, resolved from a preset and overrides.
+        #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+        pub struct Resolved {
+            /// See [`PpoConfig::preset`].
+            pub preset: Preset,
+            /// See [`PpoConfig::device`].
+            pub device: DeviceKind,
+            $( #[doc = concat!("See [`PpoConfig::", stringify!($name), "`].")] pub $name: $ty, )+
+        }
+
+        impl Resolved {
+            /// The preset's own values.
+            pub fn preset(preset: Preset) -> Self {
+                match preset {
+                    Preset::Paper => Self { preset, device: DeviceKind::Cpu, $( $name: $paper, )+ },
+                    Preset::Fast => Self { preset, device: DeviceKind::Cpu, $( $name: $fast, )+ },
+                }
+            }
+
+            /// The keys of the table, in its order (what a `[ppo]` section may set besides
+            /// `preset` and `device`).
+            pub const KEYS: &'static [&'static str] = &[$( stringify!($name), )+];
+        }
+
+        impl PpoConfig {
+            /// Sets every value this section overrides in `r`.
+            fn apply_overrides(&self, r: &mut Resolved) {
+                $( if let Some(v) = &self.$name { r.$name = v.clone(); } )+
+            }
+        }
+    };
+}
+
+// The `paper` column is DeepMimic v2018's agent (docs/DEEPMIMIC.md §7); the `fast` column
+// starts from the peers' settings (docs/PEERS.md §2), and each of its values' A/B runs are
+// in docs/RESULTS.md ("The `fast` preset, value by value") and docs/PERFORMANCE.md
+// ("Learning per sample").
+hyperparameters! {
     /// Actor hidden layer sizes.
-    pub actor_hidden: Option<Vec<usize>>,
+    actor_hidden: Vec<usize> = { paper: vec![1024, 512], fast: vec![256, 256] },
     /// Critic hidden layer sizes.
-    pub critic_hidden: Option<Vec<usize>>,
+    critic_hidden: Vec<usize> = { paper: vec![1024, 512], fast: vec![256, 256] },
     /// Optimiser for both networks.
-    pub optimizer: Option<OptimizerKind>,
+    optimizer: OptimizerKind = { paper: OptimizerKind::SgdMomentum, fast: OptimizerKind::Adam },
     /// Actor learning rate (initial, when adaptive).
-    pub actor_lr: Option<f64>,
+    actor_lr: f64 = { paper: 2.5e-6, fast: 1e-4 },
     /// Critic learning rate.
-    pub critic_lr: Option<f64>,
+    critic_lr: f64 = { paper: 0.01, fast: 5e-4 },
     /// Momentum for `sgd_momentum`.
-    pub momentum: Option<f64>,
+    momentum: f64 = { paper: 0.9, fast: 0.9 },
     /// Actor L2 weight decay on kernels (× ½‖W‖²).
-    pub actor_weight_decay: Option<f64>,
+    actor_weight_decay: f64 = { paper: 5e-4, fast: 0.0 },
     /// Adaptive actor learning rate: the KL target per iteration; 0 = constant rate.
-    pub kl_target: Option<f64>,
+    kl_target: f64 = { paper: 0.0, fast: 0.01 },
     /// Gradient clipping by global norm per network; 0 = none.
-    pub grad_clip_norm: Option<f64>,
+    grad_clip_norm: f64 = { paper: 0.0, fast: 1.0 },
     /// Discount γ.
-    pub gamma: Option<f64>,
+    gamma: f64 = { paper: 0.95, fast: 0.95 },
     /// GAE / TD(λ) λ.
-    pub lambda: Option<f64>,
+    lambda: f64 = { paper: 0.95, fast: 0.95 },
     /// PPO ratio clip.
-    pub clip: Option<f64>,
+    clip: f64 = { paper: 0.2, fast: 0.2 },
     /// Standardised advantages are clipped to ± this.
-    pub adv_clip: Option<f64>,
-    /// Control steps per environment per iteration.
-    pub steps_per_env: Option<usize>,
+    adv_clip: f64 = { paper: 4.0, fast: 4.0 },
+    /// Control steps per environment per iteration (`paper`: DeepMimic's 4096 samples per
+    /// iteration with the 16 environments of data/runs/walk_paper.toml).
+    steps_per_env: usize = { paper: 256, fast: 128 },
     /// Passes (epochs) over each iteration's samples.
-    pub passes: Option<usize>,
+    passes: usize = { paper: 1, fast: 2 },
     /// Minibatch size (samples).
-    pub minibatch: Option<usize>,
+    minibatch: usize = { paper: 256, fast: 1024 },
     /// Policy std in normalised action units (initial, when learned).
-    pub action_std: Option<f64>,
+    action_std: f64 = { paper: 0.05, fast: 0.05 },
     /// Learn the log std instead of keeping it fixed.
-    pub learn_std: Option<bool>,
+    learn_std: bool = { paper: false, fast: false },
     /// Exploration rate at the start: the probability that a training step samples the
     /// Gaussian instead of taking its mean (DeepMimic's `Rate`).
-    pub exploration_start: Option<f64>,
+    exploration_start: f64 = { paper: 1.0, fast: 1.0 },
     /// Exploration rate at the end of the anneal.
-    pub exploration_end: Option<f64>,
+    exploration_end: f64 = { paper: 0.2, fast: 1.0 },
     /// Samples over which the exploration rate anneals linearly.
-    pub exploration_anneal_samples: Option<u64>,
+    exploration_anneal_samples: u64 = { paper: 64_000_000, fast: 1 },
     /// Weight of the action-bound loss.
-    pub action_bound_weight: Option<f64>,
+    action_bound_weight: f64 = { paper: 1.0, fast: 10.0 },
     /// Samples after which the observation normaliser freezes.
-    pub normalizer_samples: Option<u64>,
+    normalizer_samples: u64 = { paper: 1_000_000, fast: 1_000_000 },
     /// Initial scale of the actor's output layer weights.
-    pub actor_init_output_scale: Option<f64>,
+    actor_init_output_scale: f64 = { paper: 0.01, fast: 0.01 },
     /// The observation normaliser's smallest std (normalised inputs are divided by at least
     /// this, so a nearly constant input does not blow up).
-    pub normalizer_std_floor: Option<f64>,
+    normalizer_std_floor: f64 = { paper: NORMALIZER_STD_FLOOR, fast: NORMALIZER_STD_FLOOR },
     /// A pass's last minibatch is skipped when it holds less than this fraction of the
     /// minibatch size (a step on so few samples is mostly noise); the skipped samples are
     /// counted in the metrics (`minibatch_dropped_samples`).
-    pub min_minibatch_fraction: Option<f64>,
+    min_minibatch_fraction: f64 = { paper: MIN_MINIBATCH_FRACTION, fast: MIN_MINIBATCH_FRACTION },
     /// The adaptive actor rate's factor: after an update whose KL is above twice
     /// `kl_target` the rate is divided by it, below half it is multiplied by it.
-    pub kl_lr_factor: Option<f64>,
+    kl_lr_factor: f64 = { paper: KL_LR_FACTOR, fast: KL_LR_FACTOR },
     /// The range the adaptive actor rate is kept in, `[low, high]`; a configured `actor_lr`
     /// outside it is refused (with `kl_target` > 0).
-    pub actor_lr_range: Option<[f64; 2]>,
+    actor_lr_range: [f64; 2] = { paper: ADAPTIVE_ACTOR_LR_RANGE, fast: ADAPTIVE_ACTOR_LR_RANGE },
     /// The actor rate's linear decay, `[from, to]` in samples: the rate each step uses is
     /// the rate times 1 before `from`, falling linearly to 0 at `to` (and 0 after it), so
     /// that the policy settles instead of ending on a random point of its plateau (cleanrl's
     /// `anneal_lr`, over the end of the budget only). The KL rule stops adapting once the
     /// decay starts (it would otherwise raise the rate to undo it). Unset: no decay.
-    pub actor_lr_decay_samples: Option<[u64; 2]>,
-}
-
-impl Default for PpoConfig {
-    fn default() -> Self {
-        Self {
-            preset: Preset::Fast,
-            device: DeviceKind::Cpu,
-            actor_hidden: None,
-            critic_hidden: None,
-            optimizer: None,
-            actor_lr: None,
-            critic_lr: None,
-            momentum: None,
-            actor_weight_decay: None,
-            kl_target: None,
-            grad_clip_norm: None,
-            gamma: None,
-            lambda: None,
-            clip: None,
-            adv_clip: None,
-            steps_per_env: None,
-            passes: None,
-            minibatch: None,
-            action_std: None,
-            learn_std: None,
-            exploration_start: None,
-            exploration_end: None,
-            exploration_anneal_samples: None,
-            action_bound_weight: None,
-            normalizer_samples: None,
-            actor_init_output_scale: None,
-            normalizer_std_floor: None,
-            min_minibatch_fraction: None,
-            kl_lr_factor: None,
-            actor_lr_range: None,
-            actor_lr_decay_samples: None,
-        }
-    }
-}
-
-/// Every PPO value, resolved from a preset and overrides.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Resolved {
-    /// See [`PpoConfig::preset`].
-    pub preset: Preset,
-    /// See [`PpoConfig::device`].
-    pub device: DeviceKind,
-    /// See [`PpoConfig::actor_hidden`].
-    pub actor_hidden: Vec<usize>,
-    /// See [`PpoConfig::critic_hidden`].
-    pub critic_hidden: Vec<usize>,
-    /// See [`PpoConfig::optimizer`].
-    pub optimizer: OptimizerKind,
-    /// See [`PpoConfig::actor_lr`].
-    pub actor_lr: f64,
-    /// See [`PpoConfig::critic_lr`].
-    pub critic_lr: f64,
-    /// See [`PpoConfig::momentum`].
-    pub momentum: f64,
-    /// See [`PpoConfig::actor_weight_decay`].
-    pub actor_weight_decay: f64,
-    /// See [`PpoConfig::kl_target`].
-    pub kl_target: f64,
-    /// See [`PpoConfig::grad_clip_norm`].
-    pub grad_clip_norm: f64,
-    /// See [`PpoConfig::gamma`].
-    pub gamma: f64,
-    /// See [`PpoConfig::lambda`].
-    pub lambda: f64,
-    /// See [`PpoConfig::clip`].
-    pub clip: f64,
-    /// See [`PpoConfig::adv_clip`].
-    pub adv_clip: f64,
-    /// See [`PpoConfig::steps_per_env`].
-    pub steps_per_env: usize,
-    /// See [`PpoConfig::passes`].
-    pub passes: usize,
-    /// See [`PpoConfig::minibatch`].
-    pub minibatch: usize,
-    /// See [`PpoConfig::action_std`].
-    pub action_std: f64,
-    /// See [`PpoConfig::learn_std`].
-    pub learn_std: bool,
-    /// See [`PpoConfig::exploration_start`].
-    pub exploration_start: f64,
-    /// See [`PpoConfig::exploration_end`].
-    pub exploration_end: f64,
-    /// See [`PpoConfig::exploration_anneal_samples`].
-    pub exploration_anneal_samples: u64,
-    /// See [`PpoConfig::action_bound_weight`].
-    pub action_bound_weight: f64,
-    /// See [`PpoConfig::normalizer_samples`].
-    pub normalizer_samples: u64,
-    /// See [`PpoConfig::actor_init_output_scale`].
-    pub actor_init_output_scale: f64,
-    /// See [`PpoConfig::normalizer_std_floor`].
-    pub normalizer_std_floor: f64,
-    /// See [`PpoConfig::min_minibatch_fraction`].
-    pub min_minibatch_fraction: f64,
-    /// See [`PpoConfig::kl_lr_factor`].
-    pub kl_lr_factor: f64,
-    /// See [`PpoConfig::actor_lr_range`].
-    pub actor_lr_range: [f64; 2],
-    /// See [`PpoConfig::actor_lr_decay_samples`].
-    pub actor_lr_decay_samples: Option<[u64; 2]>,
-}
-
-impl Resolved {
-    /// The preset's own values.
-    pub fn preset(preset: Preset) -> Self {
-        match preset {
-            // docs/DEEPMIMIC.md §7 (v2018).
-            Preset::Paper => Self {
-                preset,
-                device: DeviceKind::Cpu,
-                actor_hidden: vec![1024, 512],
-                critic_hidden: vec![1024, 512],
-                optimizer: OptimizerKind::SgdMomentum,
-                actor_lr: 2.5e-6,
-                critic_lr: 0.01,
-                momentum: 0.9,
-                actor_weight_decay: 5e-4,
-                kl_target: 0.0,
-                grad_clip_norm: 0.0,
-                gamma: 0.95,
-                lambda: 0.95,
-                clip: 0.2,
-                adv_clip: 4.0,
-                // 4096 samples per iteration: the trainer's num_envs × steps_per_env.
-                steps_per_env: 256,
-                passes: 1,
-                minibatch: 256,
-                action_std: 0.05,
-                learn_std: false,
-                exploration_start: 1.0,
-                exploration_end: 0.2,
-                exploration_anneal_samples: 64_000_000,
-                action_bound_weight: 1.0,
-                normalizer_samples: 1_000_000,
-                actor_init_output_scale: 0.01,
-                normalizer_std_floor: NORMALIZER_STD_FLOOR,
-                min_minibatch_fraction: MIN_MINIBATCH_FRACTION,
-                kl_lr_factor: KL_LR_FACTOR,
-                actor_lr_range: ADAPTIVE_ACTOR_LR_RANGE,
-                actor_lr_decay_samples: None,
-            },
-            // docs/PEERS.md §2; each value's A/B runs are in docs/RESULTS.md.
-            Preset::Fast => Self {
-                preset,
-                device: DeviceKind::Cpu,
-                actor_hidden: vec![256, 256],
-                critic_hidden: vec![256, 256],
-                optimizer: OptimizerKind::Adam,
-                actor_lr: 1e-4,
-                critic_lr: 5e-4,
-                momentum: 0.9,
-                actor_weight_decay: 0.0,
-                kl_target: 0.01,
-                grad_clip_norm: 1.0,
-                gamma: 0.95,
-                lambda: 0.95,
-                clip: 0.2,
-                adv_clip: 4.0,
-                steps_per_env: 128,
-                passes: 2,
-                minibatch: 1024,
-                action_std: 0.05,
-                learn_std: false,
-                exploration_start: 1.0,
-                exploration_end: 1.0,
-                exploration_anneal_samples: 1,
-                action_bound_weight: 10.0,
-                normalizer_samples: 1_000_000,
-                actor_init_output_scale: 0.01,
-                normalizer_std_floor: NORMALIZER_STD_FLOOR,
-                min_minibatch_fraction: MIN_MINIBATCH_FRACTION,
-                kl_lr_factor: KL_LR_FACTOR,
-                actor_lr_range: ADAPTIVE_ACTOR_LR_RANGE,
-                actor_lr_decay_samples: None,
-            },
-        }
-    }
+    actor_lr_decay_samples: Option<[u64; 2]> = { paper: None, fast: None },
 }
 
 /// The schedules over the samples trained so far.
@@ -349,40 +224,7 @@ impl PpoConfig {
     pub fn resolve(&self) -> Result<Resolved> {
         let mut r = Resolved::preset(self.preset);
         r.device = self.device;
-        macro_rules! take {
-            ($($f:ident),*) => { $( if let Some(v) = self.$f.clone() { r.$f = v; } )* };
-        }
-        take!(
-            actor_hidden,
-            critic_hidden,
-            optimizer,
-            actor_lr,
-            critic_lr,
-            momentum,
-            actor_weight_decay,
-            kl_target,
-            grad_clip_norm,
-            gamma,
-            lambda,
-            clip,
-            adv_clip,
-            steps_per_env,
-            passes,
-            minibatch,
-            action_std,
-            learn_std,
-            exploration_start,
-            exploration_end,
-            exploration_anneal_samples,
-            action_bound_weight,
-            normalizer_samples,
-            actor_init_output_scale,
-            normalizer_std_floor,
-            min_minibatch_fraction,
-            kl_lr_factor,
-            actor_lr_range
-        );
-        r.actor_lr_decay_samples = self.actor_lr_decay_samples;
+        self.apply_overrides(&mut r);
         r.validate()?;
         Ok(r)
     }
@@ -492,5 +334,39 @@ impl Resolved {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+#[allow(
+    clippy::unwrap_used,
+    reason = "test code: a failed unwrap is a failed test"
+)]
+mod tests {
+    use super::*;
+
+    /// Every key of every preset is a `[ppo]` key: each preset written out as TOML reads
+    /// back as a `PpoConfig` (which refuses unknown keys) that resolves to the same values,
+    /// and its keys are the table's.
+    #[test]
+    fn every_preset_key_is_a_field() {
+        for preset in [Preset::Paper, Preset::Fast] {
+            let r = Resolved::preset(preset);
+            let text = toml::to_string(&r).unwrap();
+            let cfg: PpoConfig =
+                toml::from_str(&text).unwrap_or_else(|e| panic!("{preset}: {e}\n{text}"));
+            assert_eq!(cfg.resolve().unwrap(), r, "{preset}");
+            let table: toml::Table = toml::from_str(&text).unwrap();
+            let mut keys: Vec<&str> = table.keys().map(String::as_str).collect();
+            keys.retain(|k| !matches!(*k, "preset" | "device"));
+            let mut expected: Vec<&str> = Resolved::KEYS.to_vec();
+            // An unset optional value is not written.
+            if r.actor_lr_decay_samples.is_none() {
+                expected.retain(|k| *k != "actor_lr_decay_samples");
+            }
+            keys.sort_unstable();
+            expected.sort_unstable();
+            assert_eq!(keys, expected, "{preset}");
+        }
     }
 }

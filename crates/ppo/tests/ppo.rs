@@ -330,7 +330,7 @@ fn the_schedules_are_linear_and_the_decay_holds_the_kl_rule() {
     // 6.25 M, 0 at 7.5 M and after; and the jump hop row's exploration rate, 1 → 0.05 over
     // 7.5 M: 1 − 0.95/2 = 0.525 at 3.75 M, 0.05 at 7.5 M and after.
     let cfg = PpoConfig {
-        actor_lr_decay_samples: Some([5_000_000, 7_500_000]),
+        actor_lr_decay_samples: Some(Some([5_000_000, 7_500_000])),
         exploration_end: Some(0.05),
         exploration_anneal_samples: Some(7_500_000),
         ..PpoConfig::default()
@@ -368,7 +368,7 @@ fn the_schedules_are_linear_and_the_decay_holds_the_kl_rule() {
         1.0
     );
     let err = PpoConfig {
-        actor_lr_decay_samples: Some([7_500_000, 5_000_000]),
+        actor_lr_decay_samples: Some(Some([7_500_000, 5_000_000])),
         ..PpoConfig::default()
     }
     .resolve()
