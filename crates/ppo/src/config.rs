@@ -109,6 +109,19 @@ macro_rules! hyperparameters {
             pub const KEYS: &'static [&'static str] = &[$( stringify!($name), )+];
         }
 
+        impl Resolved {
+            /// The `[ppo]` section that sets every value to this one's, whatever the
+            /// preset's values are: what a run folder's config.toml stores, so that a
+            /// change to a preset never changes a run that exists.
+            pub fn to_config(&self) -> PpoConfig {
+                PpoConfig {
+                    preset: self.preset,
+                    device: self.device,
+                    $( $name: Some(self.$name.clone()), )+
+                }
+            }
+        }
+
         impl PpoConfig {
             /// Sets every value this section overrides in `r`.
             fn apply_overrides(&self, r: &mut Resolved) {
@@ -368,5 +381,32 @@ mod tests {
             expected.sort_unstable();
             assert_eq!(keys, expected, "{preset}");
         }
+    }
+
+    /// A section that pins every value ([`Resolved::to_config`]) resolves to the same values
+    /// through TOML, and stays so when the preset it names has other values: a preset with
+    /// every value overridden is the pinned values.
+    #[test]
+    fn a_pinned_section_round_trips_and_ignores_its_preset() {
+        let mut r = Resolved::preset(Preset::Fast);
+        r.passes = 4;
+        r.actor_lr_decay_samples = Some([1, 2]);
+        let pinned = r.to_config();
+        let text = toml::to_string(&pinned).unwrap();
+        let back: PpoConfig = toml::from_str(&text).unwrap();
+        assert_eq!(back.resolve().unwrap(), r, "{text}");
+        let other = PpoConfig {
+            preset: Preset::Paper,
+            ..back
+        };
+        let mut expected = r.clone();
+        expected.preset = Preset::Paper;
+        assert_eq!(other.resolve().unwrap(), expected);
+        // An unset decay is written as no key, and reads back unset.
+        let plain = Resolved::preset(Preset::Fast).to_config();
+        let text = toml::to_string(&plain).unwrap();
+        assert!(!text.contains("actor_lr_decay_samples"), "{text}");
+        let back: PpoConfig = toml::from_str(&text).unwrap();
+        assert_eq!(back.resolve().unwrap(), Resolved::preset(Preset::Fast));
     }
 }

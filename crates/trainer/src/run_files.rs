@@ -23,7 +23,7 @@ pub fn prepare_folder(cfg: &RunConfig, dir: &RunFolder, iteration: u64) -> Resul
     for d in [dir.checkpoints(), dir.state()] {
         std::fs::create_dir_all(&d).with_context(|| format!("creating {}", d.display()))?;
     }
-    let stored = portable(cfg, &dir.root);
+    let stored = portable(cfg, &dir.root)?;
     if iteration == 0 {
         write_atomic(&dir.config(), config_text(&stored)?.as_bytes())?;
         write_atomic(&dir.metrics(), b"")?;
@@ -68,16 +68,19 @@ pub fn checkpoint_meta(
 }
 
 /// The configuration as config.toml stores it: the character and clip paths written so that
-/// the run folder stays valid when moved (see `runspec::paths::portable`). The checkpoints'
-/// hash and clip name come from it, so that they are the same in every start and resume of a run,
-/// wherever it was started from.
-pub fn portable(cfg: &RunConfig, run_dir: &Path) -> RunConfig {
+/// the run folder stays valid when moved (see `runspec::paths::portable`), and every PPO
+/// value written out (`ppo::Resolved::to_config`), so that a later change to a preset's
+/// values does not change a run that exists. The checkpoints' hash and clip name come from
+/// it, so that they are the same in every start and resume of a run, wherever it was started
+/// from.
+pub fn portable(cfg: &RunConfig, run_dir: &Path) -> Result<RunConfig> {
     let mut spec = cfg.env_spec();
     spec.make_portable(run_dir);
     let mut out = cfg.clone();
     out.character = spec.character;
     out.motion = spec.motion;
-    out
+    out.ppo = cfg.ppo.resolve()?.to_config();
+    Ok(out)
 }
 
 /// config.toml's text.

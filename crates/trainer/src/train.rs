@@ -273,7 +273,7 @@ impl<'c> Trainer<'c> {
         comm: &'c dyn Collective,
     ) -> Result<Self> {
         let ppo_cfg = cfg.ppo.resolve()?;
-        let stored = portable(&cfg, &dir.root);
+        let stored = portable(&cfg, &dir.root)?;
         let hash = stored.hash()?;
         cluster::check_same_config(comm, &hash)?;
         let mut spec = cfg.env_spec();
