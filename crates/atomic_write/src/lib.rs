@@ -6,14 +6,38 @@
 //! stays on one file system), are flushed to the disk (`fsync`), and the temporary file is
 //! renamed over the target; then the folder itself is synced, so that the rename survives a
 //! crash of the machine too. On any failure the temporary file is removed and the target is
-//! left as it was.
+//! left as it was, and the [`Error`] names the file.
+//!
+//! This is the project's one API for writing a file: the crates' own error types wrap
+//! [`Error`] (`From`), and binaries pass it on as it is.
 
 use std::fs::File;
 use std::io::{self, Write as _};
 use std::path::{Path, PathBuf};
 
+/// A failed write: the file it was for, and why.
+#[derive(Debug)]
+pub struct Error {
+    /// The file that was to be written.
+    pub path: PathBuf,
+    /// What failed.
+    pub source: io::Error,
+}
+
+impl std::fmt::Display for Error {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "cannot write {}: {}", self.path.display(), self.source)
+    }
+}
+
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        Some(&self.source)
+    }
+}
+
 /// Writes `bytes` to `path` atomically (see the crate documentation).
-pub fn write(path: &Path, bytes: &[u8]) -> io::Result<()> {
+pub fn write(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     write_with(path, |tmp| {
         let mut f = File::create(tmp)?;
         f.write_all(bytes)?;
@@ -23,14 +47,17 @@ pub fn write(path: &Path, bytes: &[u8]) -> io::Result<()> {
 
 /// Lets `fill` write the new contents to a temporary path (for writers that want a path,
 /// such as libtorch's), then syncs it and renames it over `path` as [`write()`] does.
-pub fn write_with(path: &Path, fill: impl FnOnce(&Path) -> io::Result<()>) -> io::Result<()> {
+pub fn write_with(path: &Path, fill: impl FnOnce(&Path) -> io::Result<()>) -> Result<(), Error> {
     let tmp = temporary_path(path);
     let result = fill(&tmp)
         .and_then(|()| File::open(&tmp)?.sync_all())
         .and_then(|()| std::fs::rename(&tmp, path));
-    if result.is_err() {
+    if let Err(source) = result {
         let _ = std::fs::remove_file(&tmp);
-        return result;
+        return Err(Error {
+            path: path.to_path_buf(),
+            source,
+        });
     }
     // The rename is in the folder's entries: sync them too (best effort: not every file
     // system lets a folder be opened for it).
@@ -104,7 +131,11 @@ mod tests {
             Err(io::Error::other("disk full"))
         })
         .unwrap_err();
-        assert_eq!(err.to_string(), "disk full");
+        assert_eq!(err.source.to_string(), "disk full");
+        assert_eq!(
+            err.to_string(),
+            format!("cannot write {}: disk full", p.display())
+        );
         assert_eq!(std::fs::read(&p).unwrap_or_default(), b"good");
         assert_eq!(entries(&d), ["state.pt"]);
     }
@@ -113,6 +144,6 @@ mod tests {
     fn a_missing_folder_is_an_error_not_a_panic() {
         let d = temp_dir("missing");
         let err = write(&d.join("no/such/folder/x"), b"x").unwrap_err();
-        assert_eq!(err.kind(), io::ErrorKind::NotFound);
+        assert_eq!(err.source.kind(), io::ErrorKind::NotFound);
     }
 }

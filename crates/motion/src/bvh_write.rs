@@ -22,7 +22,7 @@ use std::path::Path;
 use glam::Quat;
 
 use crate::character::Character;
-use crate::error::{Error, Result, write_atomic};
+use crate::error::{Error, Result};
 use crate::pose::Pose;
 
 /// Length unit of a written BVH.
@@ -275,7 +275,7 @@ pub fn save_bvh(
         units,
         &path.display().to_string(),
     )?;
-    write_atomic(path, text.as_bytes())
+    Ok(atomic_write::write(path, text.as_bytes())?)
 }
 
 #[cfg(test)]

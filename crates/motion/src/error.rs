@@ -19,6 +19,9 @@ pub enum Error {
         /// The OS error.
         source: std::io::Error,
     },
+    /// A file could not be written (atomically: the old contents are left as they were).
+    #[error(transparent)]
+    Write(#[from] atomic_write::Error),
     /// The text is not well-formed JSON, or does not have the expected JSON shape.
     #[error("{source_name}:{line}:{column}: {msg}")]
     Json {
@@ -116,16 +119,6 @@ pub(crate) fn read_text(path: &std::path::Path) -> Result<String> {
         action: "cannot read",
         source,
     })
-}
-
-/// Writes a file atomically: a temporary file beside it, then a rename.
-pub fn write_atomic(path: &std::path::Path, contents: &[u8]) -> Result<()> {
-    let io_err = |source| Error::Io {
-        path: path.to_owned(),
-        action: "cannot write",
-        source,
-    };
-    atomic_write::write(path, contents).map_err(io_err)
 }
 
 #[cfg(test)]

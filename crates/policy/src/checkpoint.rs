@@ -118,7 +118,7 @@ impl Checkpoint {
     /// Writes the checkpoint atomically (a temporary file in the same folder, then a rename).
     pub fn save(&self, path: &Path) -> Result<()> {
         let bytes = self.to_bytes()?;
-        write_atomic(path, &bytes)
+        Ok(atomic_write::write(path, &bytes)?)
     }
 
     /// Reads a checkpoint.
@@ -307,16 +307,6 @@ impl Reader<'_> {
         }
         Ok(Mlp { layers })
     }
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so a
-/// reader never sees a half-written file.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let io = |source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    atomic_write::write(path, bytes).map_err(io)
 }
 
 /// The safetensors file of F32 tensors `(name, shape, little-endian bytes)` with `meta` as

@@ -13,6 +13,9 @@ pub enum Error {
         /// The cause.
         source: std::io::Error,
     },
+    /// The file could not be written (atomically: the old contents are left as they were).
+    #[error(transparent)]
+    Write(#[from] atomic_write::Error),
     /// The file is not a valid safetensors file.
     #[error("{path}: not a safetensors checkpoint: {message}")]
     Format {

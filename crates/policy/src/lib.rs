@@ -7,7 +7,7 @@ pub mod checkpoint;
 pub mod error;
 pub mod mlp;
 
-pub use checkpoint::{Checkpoint, FORMAT, write_atomic};
+pub use checkpoint::{Checkpoint, FORMAT};
 pub use error::{Error, Result};
 pub use mlp::{Linear, Mlp};
 

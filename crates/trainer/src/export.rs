@@ -276,7 +276,7 @@ fn write_joint_positions(path: &Path, c: &Character, fps: f64, rec: &Recording) 
             .map(|f| f.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>())
             .collect::<Vec<_>>(),
     });
-    motion::error::write_atomic(path, serde_json::to_string(&doc)?.as_bytes())?;
+    atomic_write::write(path, serde_json::to_string(&doc)?.as_bytes())?;
     Ok(())
 }
 

@@ -90,7 +90,7 @@ pub fn run(args: &Args) -> Result<()> {
         JointMap::load(std::path::Path::new(&args.map), &character, &bvh)?
     };
     if let Some(path) = &args.save_map {
-        motion::error::write_atomic(path, map.to_toml(&character, &bvh).as_bytes())?;
+        atomic_write::write(path, map.to_toml(&character, &bvh).as_bytes())?;
     }
     let opts = RetargetOptions {
         start_secs: args.start,

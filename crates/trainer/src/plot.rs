@@ -221,8 +221,7 @@ pub fn run(args: &Args) -> Result<()> {
     image::codecs::png::PngEncoder::new(&mut png)
         .write_image(&px, WIDTH_PX, HEIGHT_PX, image::ExtendedColorType::Rgb8)
         .context("encoding the PNG")?;
-    policy::write_atomic(&args.out, &png)
-        .with_context(|| format!("writing {}", args.out.display()))?;
+    atomic_write::write(&args.out, &png)?;
     println!(
         "plot: {} ({} test points, {} iterations)",
         args.out.display(),

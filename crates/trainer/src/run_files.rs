@@ -11,10 +11,6 @@ use runspec::{MetricsRow, RunFolder};
 use crate::config::RunConfig;
 use crate::train::TrainerState;
 
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    policy::write_atomic(path, bytes).with_context(|| format!("writing {}", path.display()))
-}
-
 /// Prepares the run folder: its sub-folders, and config.toml and an empty metrics.jsonl for
 /// a new run; for a resumed one (saved at `iteration`), the stale temporaries of a killed
 /// write removed and metrics.jsonl cut back to the whole lines of the iterations the saved
@@ -25,8 +21,8 @@ pub fn prepare_folder(cfg: &RunConfig, dir: &RunFolder, iteration: u64) -> Resul
     }
     let stored = portable(cfg, &dir.root)?;
     if iteration == 0 {
-        write_atomic(&dir.config(), config_text(&stored)?.as_bytes())?;
-        write_atomic(&dir.metrics(), b"")?;
+        atomic_write::write(&dir.config(), config_text(&stored)?.as_bytes())?;
+        atomic_write::write(&dir.metrics(), b"")?;
     } else {
         remove_stale_temporaries(dir)?;
         let text = std::fs::read_to_string(dir.metrics()).unwrap_or_default();
@@ -37,7 +33,7 @@ pub fn prepare_folder(cfg: &RunConfig, dir: &RunFolder, iteration: u64) -> Resul
             })
             .map(|l| format!("{l}\n"))
             .collect();
-        write_atomic(&dir.metrics(), kept.as_bytes())?;
+        atomic_write::write(&dir.metrics(), kept.as_bytes())?;
     }
     std::fs::OpenOptions::new()
         .append(true)
@@ -99,7 +95,7 @@ fn config_text(stored: &RunConfig) -> Result<String> {
 pub fn save_state(agent: &ppo::Agent, state: &TrainerState, dir: &RunFolder) -> Result<()> {
     let json = serde_json::to_string_pretty(state)?;
     agent.save_state(&dir.agent_state(), json.as_bytes())?;
-    write_atomic(&dir.trainer_state(), json.as_bytes())
+    Ok(atomic_write::write(&dir.trainer_state(), json.as_bytes())?)
 }
 
 /// Removes the temporary files a killed run left behind (`.NAME.tmpPID`, see

@@ -186,9 +186,9 @@ pub fn save_png(img: &RgbaImage, path: &Path) -> Result<()> {
         path: path.to_owned(),
         msg: e.to_string(),
     })?;
-    policy::write_atomic(path, &bytes).map_err(|e| Error::Write {
-        path: path.to_owned(),
-        msg: e.to_string(),
+    atomic_write::write(path, &bytes).map_err(|e| Error::Write {
+        path: e.path,
+        msg: e.source.to_string(),
     })
 }
 

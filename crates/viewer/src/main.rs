@@ -39,7 +39,7 @@ enum GhostArg {
         \x20          viewer --headless --compare runs/a runs/b --view front --out cmp.png\n\
         \x20          viewer --headless runs/walk --frames-dir frames/ --every 0.0333 --count 150\n\
         \x20          viewer --headless runs/walk --video walk.mp4 --video-secs 10   (or walk.gif)\n\n\
-        Without a GPU it renders through Mesa's software drivers (see docs/USAGE.md, "Viewer")."
+        Without a GPU it renders through Mesa's software drivers (see docs/USAGE.md, Viewer)."
 )]
 struct Cli {
     /// A run folder (its latest checkpoint), a checkpoint in <run>/checkpoints/, or a clip.

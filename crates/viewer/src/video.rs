@@ -222,7 +222,7 @@ impl Sink {
                 // Dropping the encoder writes the GIF trailer.
                 drop(encoder);
                 let data = bytes.0.borrow();
-                policy::write_atomic(out, &data).map_err(|e| write_err(out, e))
+                atomic_write::write(out, &data).map_err(|e| write_err(out, e.source))
             }
         }
     }

@@ -11,7 +11,7 @@ use serde::Deserialize;
 use super::{quat_from_wxyz, quat_to_wxyz};
 use crate::character::{Character, JointKind};
 use crate::clip::{DEFAULT_VEL_FILTER_CUTOFF_HZ, LoopMode, MotionClip};
-use crate::error::{Error, Result, read_text, write_atomic};
+use crate::error::{Error, Result, read_text};
 use crate::pose::{JointCoord, Pose};
 
 #[derive(Deserialize)]
@@ -278,5 +278,8 @@ pub fn clip_to_json_string(clip: &MotionClip, format: ClipFormat) -> String {
 
 /// Writes a clip to `path` atomically.
 pub fn save_clip(path: &Path, clip: &MotionClip, format: ClipFormat) -> Result<()> {
-    write_atomic(path, clip_to_json_string(clip, format).as_bytes())
+    Ok(atomic_write::write(
+        path,
+        clip_to_json_string(clip, format).as_bytes(),
+    )?)
 }

@@ -42,7 +42,7 @@ impl Agent {
         })
         .map_err(|e| Error::State {
             path: path.display().to_string(),
-            message: e.to_string(),
+            message: e.source.to_string(),
         })
     }
 
