@@ -1,10 +1,10 @@
 //! The `[ppo]` section: a preset plus optional overrides of any of its values.
 //!
 //! `paper` is DeepMimic v2018's agent (docs/DEEPMIMIC.md §7). `fast`, the default, is this
-//! project's choice for a 2-core machine: Adam with a KL-adapted actor rate, small networks
-//! with 2 passes, plain PPO exploration, 10 s episodes; the settings of other imitation
-//! systems it started from are in docs/PEERS.md §2, and the A/B runs behind each value in
-//! docs/RESULTS.md ("The `fast` preset, value by value").
+//! project's choice for a 2-core machine: Adam with a KL-adapted actor rate (target 0.05),
+//! small networks with 2 passes, plain PPO exploration, 10 s episodes; the settings of other
+//! imitation systems it started from are in docs/PEERS.md §2, and the A/B runs behind each
+//! value in docs/RESULTS.md ("The `fast` preset, value by value") and docs/PERFORMANCE.md §10.
 
 use serde::{Deserialize, Serialize};
 
@@ -151,7 +151,7 @@ hyperparameters! {
     /// Actor L2 weight decay on kernels (× ½‖W‖²).
     actor_weight_decay: f64 = { paper: 5e-4, fast: 0.0 },
     /// Adaptive actor learning rate: the KL target per iteration; 0 = constant rate.
-    kl_target: f64 = { paper: 0.0, fast: 0.01 },
+    kl_target: f64 = { paper: 0.0, fast: 0.05 },
     /// Gradient clipping by global norm per network; 0 = none.
     grad_clip_norm: f64 = { paper: 0.0, fast: 1.0 },
     /// Discount γ.

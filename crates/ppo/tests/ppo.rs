@@ -305,7 +305,7 @@ fn cuda_device_is_used_when_present_and_refused_clearly_otherwise() {
 
 #[test]
 fn an_actor_lr_the_adaptive_rate_would_move_is_refused() {
-    // The fast preset adapts the rate (kl_target 0.01) within [1e-5, 1e-3]: 5e-6 would be
+    // The fast preset adapts the rate (kl_target 0.05) within [1e-5, 1e-3]: 5e-6 would be
     // raised to 1e-5 after the first update without a word, so it is an error naming the key.
     let cfg = |lr: f64, kl: Option<f64>| PpoConfig {
         preset: Preset::Fast,
