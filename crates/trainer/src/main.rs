@@ -3,19 +3,12 @@
 
 mod adapter;
 mod cluster;
+mod commands;
 mod config;
-mod eval_cmd;
 mod evaluate;
-mod export;
-mod import_bvh;
-mod inspect_motion;
-mod metrics_row;
 mod paths;
-mod plot;
 mod push_spec;
 mod push_test;
-mod repair_motion;
-mod run_files;
 mod run_policy;
 mod test_hooks;
 mod train;
@@ -68,24 +61,24 @@ struct Cli {
 enum Command {
     /// Retarget a BVH take onto a character and write a DeepMimic-format clip, with a quality
     /// report (bone-direction error, foot contact height, ground penetration, loop closure).
-    ImportBvh(import_bvh::Args),
+    ImportBvh(commands::import_bvh::Args),
     /// Print what a motion clip contains: duration, frames, loop mode, root displacement,
     /// loop closure (with a warning when it is not a complete cycle), foot penetration and the
     /// fastest joints.
-    InspectMotion(inspect_motion::Args),
+    InspectMotion(commands::inspect_motion::Args),
     /// Repair a hop clip whose cycle is incomplete: play it at the speed gravity implies, make
     /// its flight ballistic, land it and blend it back into its first frame (docs/STUDY.md).
-    RepairMotion(repair_motion::Args),
+    RepairMotion(commands::repair_motion::Args),
     /// Evaluate a checkpoint with the test protocol: normalized return, episode length,
     /// falls, success rate and MPJPE (deterministic policy, plain-Rust forward); or, with
     /// --push-test, the largest push it survives in four directions.
-    Eval(eval_cmd::Args),
+    Eval(commands::eval::Args),
     /// Play a policy in its run's environment and write the simulated motion as a BVH take
     /// or a DeepMimic clip (optionally with pushes), checked by reading it back.
-    Export(export::Args),
+    Export(commands::export::Args),
     /// Draw a run's learning curve (normalized return and episode length against samples
     /// and wall-clock minutes) from its metrics.jsonl into a PNG.
-    Plot(plot::Args),
+    Plot(commands::plot::Args),
 }
 
 /// Exit status of a command whose reader went away (`trainer inspect-motion … | head`):
@@ -114,12 +107,12 @@ fn main() -> std::process::ExitCode {
     quiet_on_broken_pipe();
     let cli = Cli::parse();
     let result = match cli.command {
-        Some(Command::ImportBvh(args)) => import_bvh::run(&args),
-        Some(Command::InspectMotion(args)) => inspect_motion::run(&args),
-        Some(Command::RepairMotion(args)) => repair_motion::run(&args),
-        Some(Command::Eval(args)) => eval_cmd::run(&args),
-        Some(Command::Export(args)) => export::run(&args),
-        Some(Command::Plot(args)) => plot::run(&args),
+        Some(Command::ImportBvh(args)) => commands::import_bvh::run(&args),
+        Some(Command::InspectMotion(args)) => commands::inspect_motion::run(&args),
+        Some(Command::RepairMotion(args)) => commands::repair_motion::run(&args),
+        Some(Command::Eval(args)) => commands::eval::run(&args),
+        Some(Command::Export(args)) => commands::export::run(&args),
+        Some(Command::Plot(args)) => commands::plot::run(&args),
         None if cli.check => train::check(cli.config.as_deref(), &cli.set),
         None => train::run(cli.config.as_deref(), cli.resume.as_deref(), &cli.set),
     };

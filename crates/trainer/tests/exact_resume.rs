@@ -3,7 +3,7 @@
 //! iteration 10), give bitwise-identical weights (the final checkpoint file, byte for byte),
 //! optimiser state (every tensor of state/agent.pt: Adam moments and step counts, normaliser
 //! sums, adapted learning rate) and metrics rows (every field but the wall-clock ones).
-//! What makes it exact is train.rs's restart of the environments at every state save.
+//! What makes it exact is the training loop's (src/train/iteration.rs) restart of the environments at every state save.
 #![allow(
     clippy::unwrap_used,
     reason = "test code: a failed unwrap is a failed test"

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-/// The trainer's state-save cadence (train.rs `STATE_SAVE_EVERY_ITERS`).
+/// The trainer's state-save cadence (src/train/state.rs `STATE_SAVE_EVERY_ITERS`).
 const STATE_SAVE_EVERY_ITERS: u64 = 10;
 
 /// A smoke run of `iterations` iterations (4 envs × 8 steps = 32 samples each, plus the

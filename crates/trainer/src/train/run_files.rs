@@ -8,8 +8,8 @@ use std::path::Path;
 use anyhow::{Context as _, Result};
 use runspec::{MetricsRow, RunFolder};
 
+use super::TrainerState;
 use crate::config::RunConfig;
-use crate::train::TrainerState;
 
 /// Prepares the run folder: its sub-folders, and config.toml and an empty metrics.jsonl for
 /// a new run; for a resumed one (saved at `iteration`), the stale temporaries of a killed

@@ -5,8 +5,8 @@ use std::time::Instant;
 
 use runspec::MetricsRow;
 
+use super::TrainerState;
 use crate::adapter;
-use crate::train::TrainerState;
 
 /// What one iteration's rollout and update produced, for the metrics row.
 pub struct Iteration {
