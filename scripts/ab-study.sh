@@ -84,9 +84,10 @@ main() {
   # Whether a run's metrics reach its budget: its last iteration is the last whole one within
   # it (the iteration's size from the last two rows).
   finished() {
-    python3 - "$@" <<'EOF'
-import json, sys
-rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip().endswith("}")]
+    PYTHONPATH=scripts python3 - "$@" <<'EOF'
+import sys
+from metrics_jsonl import read_rows
+rows = read_rows(sys.argv[1])
 step = rows[-1]["samples"] - rows[-2]["samples"] if len(rows) > 1 else 0
 sys.exit(0 if step > 0 and rows[-1]["samples"] + step > int(sys.argv[2]) else 1)
 EOF

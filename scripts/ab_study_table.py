@@ -8,28 +8,23 @@ other arms of the same study only).
 Usage: scripts/ab_study_table.py RUNS_DIR SCORE_SAMPLES ARM [ARM ...]
    (run folders named <arm>_s<seed>; arms print in the order given)
 """
-import json
 import re
 import statistics
 import sys
 from pathlib import Path
 
+from metrics_jsonl import read_rows, tests as metrics_tests, untested_after_first
+
 
 def read(run: Path, score: int):
-    rows = []
-    for line in (run / "metrics.jsonl").read_text().splitlines():
-        if line.strip():
-            try:
-                rows.append(json.loads(line))
-            except json.JSONDecodeError:
-                pass  # a torn last line of a run in progress
-    tests = [r for r in rows if r.get("tested") and isinstance(r.get("normalized_return"), (int, float))]
+    rows = read_rows(run)
+    tests = metrics_tests(rows)
     past = [r for r in tests if r["samples"] >= score]
     nr = past[0]["normalized_return"] if past else None
     to08 = next((r["samples"] for r in tests if r["normalized_return"] >= 0.8), None)
     at = [r for r in rows if r["samples"] >= score and isinstance(r.get("episode_len_mean"), (int, float))]
     ep = at[0]["episode_len_mean"] if at else None
-    sps = [r["samples_per_s"] for r in rows if not r.get("tested") and r.get("iteration", 0) > 1]
+    sps = [r["samples_per_s"] for r in untested_after_first(rows)]
     return {
         "nr": nr,
         "to08": to08,

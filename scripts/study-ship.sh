@@ -6,7 +6,10 @@
 # eval's; a second policy to look at, not the row's), and eval.json (`trainer eval --json`
 # of latest, 32 episodes, seed 12345). The copy is a run folder that `trainer eval` and the
 # viewer read. Each SEED_RUN_DIR (another seed of the same row) adds its config.toml,
-# metrics.jsonl and eval.json under DEST_DIR/seeds/<its train.seed>/.
+# metrics.jsonl and eval.json under DEST_DIR/seeds/<its train.seed>/. A run folder's eval
+# is taken from RUN_DIR.eval.json beside it when that file is newer than the folder's
+# latest checkpoint (scripts/study.sh writes it, with the same eval command, to pick the
+# median seed), else evaluated here.
 #
 # Usage: scripts/study-ship.sh RUN_DIR DEST_DIR [SEED_RUN_DIR...]
 # Environment: TRAINER, a trainer binary to evaluate with (default: `cargo run --release`).
@@ -37,13 +40,23 @@ if [ -n "${TRAINER:-}" ]; then
 else
   eval_cmd=(cargo run --release --locked --quiet -p trainer --)
 fi
-"${eval_cmd[@]}" eval "$tmp" --json --episodes 32 --seed 12345 > "$tmp/eval.json"
+# The eval of run folder $1 into file $2: its cached RUN_DIR.eval.json when that is newer
+# than the checkpoint it evaluates, else `trainer eval`.
+eval_into() {
+  local run=${1%/} out=$2
+  if [ -s "$run.eval.json" ] && [ "$run.eval.json" -nt "$run/checkpoints/latest.safetensors" ]; then
+    cp "$run.eval.json" "$out"
+  else
+    "${eval_cmd[@]}" eval "$run" --json --episodes 32 --seed 12345 > "$out"
+  fi
+}
+eval_into "$src" "$tmp/eval.json"
 for run in "$@"; do
   seed=$(sed -n 's/^seed = \([0-9]*\)$/\1/p' "$run/config.toml" | head -n 1)
   [ -n "$seed" ] || { echo "study-ship: $run/config.toml has no [train] seed" >&2; exit 1; }
   mkdir -p "$tmp/seeds/$seed"
   cp "$run/config.toml" "$run/metrics.jsonl" "$tmp/seeds/$seed/"
-  "${eval_cmd[@]}" eval "$run" --json --episodes 32 --seed 12345 > "$tmp/seeds/$seed/eval.json"
+  eval_into "$run" "$tmp/seeds/$seed/eval.json"
 done
 rm -rf "$dest"
 mv "$tmp" "$dest"

@@ -25,6 +25,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from metrics_jsonl import read_rows
+
 ROOT = Path(__file__).resolve().parent.parent
 # Trainings that span stops, committed so that they resume (runs-in-progress/README.md).
 IN_PROGRESS = ROOT / "runs-in-progress"
@@ -68,17 +70,6 @@ def minutes(secs):
     return f"{secs / 60:.0f} min" if secs >= 600 else f"{secs / 60:.1f} min"
 
 
-def read_jsonl(path):
-    rows = []
-    for line in path.read_text().splitlines():
-        if line.strip():
-            try:
-                rows.append(json.loads(line))
-            except json.JSONDecodeError:
-                pass  # a torn last line of a run in progress
-    return rows
-
-
 def checkpoint_samples(path):
     """`samples` from a policy checkpoint's safetensors metadata."""
     with open(path, "rb") as f:
@@ -93,7 +84,7 @@ def in_progress(name):
     metrics = folder / "metrics.jsonl"
     if not metrics.is_file():
         return "not yet trained"
-    lines = read_jsonl(metrics)
+    lines = read_rows(metrics)
     config = folder / "config.toml"
     text = config.read_text() if config.is_file() else ""
     budget = re.search(r"^max_samples = (\d+)", text, re.M)
@@ -118,7 +109,7 @@ class Folder:
         else:
             self.eval = json.loads((folder / "eval.json").read_text())
         self.seed_evals = [json.loads(p.read_text()) for p in sorted(folder.glob("seeds/*/eval.json"))]
-        self.lines = read_jsonl(folder / "metrics.jsonl")
+        self.lines = read_rows(folder / "metrics.jsonl")
         self.samples = checkpoint_samples(folder / "checkpoints" / "latest.safetensors")
 
     def nrs(self):

@@ -41,8 +41,9 @@ main() {
       train_until "$config" "$nr" "$runs/${name}_s$seed" "$seed"
     done
   fi
-  python3 - "$nr" "$runs" "$name" "$@" <<'EOF'
-import json, statistics, sys
+  PYTHONPATH=scripts python3 - "$nr" "$runs" "$name" "$@" <<'EOF'
+import statistics, sys
+from metrics_jsonl import first_test_at_least, read_rows, untested_after_first
 nr, runs, name, seeds = float(sys.argv[1]), sys.argv[2], sys.argv[3], sys.argv[4:]
 print(f"| seed | first test NR >= {nr} | samples | wall_secs, test phases included | samples/s, median over the run |")
 print("|---|---|---|---|---|")
@@ -50,12 +51,12 @@ walls = []
 for s in seeds:
     path = f"{runs}/{name}_s{s}/metrics.jsonl"
     try:
-        rows = [json.loads(l) for l in open(path) if l.strip().endswith("}")]
+        rows = read_rows(path)
     except OSError:
         print(f"| {s} | (no run) | | | |")
         continue
-    hit = next((r for r in rows if r.get("tested") and (r.get("normalized_return") or 0) >= nr), None)
-    sps = [r["samples_per_s"] for r in rows if not r.get("tested") and r.get("iteration", 0) > 1]
+    hit = first_test_at_least(rows, nr)
+    sps = [r["samples_per_s"] for r in untested_after_first(rows)]
     med = f"{statistics.median(sps):.0f}" if sps else "-"
     if hit is None:
         print(f"| {s} | not reached by {rows[-1]['samples'] / 1e6:.2f} M | | | {med} |")
@@ -91,15 +92,10 @@ train_until() {
 
 # Whether a metrics.jsonl has a test at or above NR.
 reached() {
-  python3 - "$1" "$2" <<'EOF'
-import json, sys
-nr = float(sys.argv[2])
-for line in open(sys.argv[1]):
-    if line.strip().endswith("}"):
-        r = json.loads(line)
-        if r.get("tested") and (r.get("normalized_return") or 0) >= nr:
-            sys.exit(0)
-sys.exit(1)
+  PYTHONPATH=scripts python3 - "$1" "$2" <<'EOF'
+import sys
+from metrics_jsonl import first_test_at_least, read_rows
+sys.exit(0 if first_test_at_least(read_rows(sys.argv[1]), float(sys.argv[2])) else 1)
 EOF
 }
 

@@ -8,10 +8,11 @@ iteration, which includes the normaliser's rollout, left out) of samples_per_s a
 per-iteration seconds the trainer records (rollout, environment stepping, rapier's step in
 CPU-seconds summed over threads, policy inference, PPO update).
 """
-import json
 import statistics
 import sys
 from pathlib import Path
+
+from metrics_jsonl import read_rows, untested_after_first
 
 FIELDS = ["samples_per_s", "secs_rollout", "secs_env", "secs_physics_cpu", "secs_inference", "secs_update"]
 
@@ -23,11 +24,10 @@ def main() -> int:
     for run in sys.argv[1:]:
         path = Path(run) / "metrics.jsonl"
         try:
-            rows = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
-        except (OSError, json.JSONDecodeError) as e:
+            rows = untested_after_first(read_rows(path))
+        except (OSError, ValueError) as e:
             print(f"trainer_throughput: {path}: {e}", file=sys.stderr)
             return 1
-        rows = [r for r in rows if r.get("iteration", 0) > 1 and not r.get("tested", False)]
         if not rows:
             print(f"trainer_throughput: {path}: no iteration without a test phase after the first", file=sys.stderr)
             return 1

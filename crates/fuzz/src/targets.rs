@@ -197,8 +197,10 @@ pub fn all(dirs: &SeedDirs) -> Result<Vec<Target>, String> {
     // A run folder's config.toml (and a run.toml's environment sections) as the viewer reads
     // it: parsed, paths resolved beside data/runs, the environment built.
     let mut seeds = Vec::new();
-    for f in files(&repo.join("data/runs"), ".toml") {
-        seeds.push(read(&f)?);
+    for dir in ["data/runs", "data/runs/suite"] {
+        for f in files(&repo.join(dir), ".toml") {
+            seeds.push(read(&f)?);
+        }
     }
     for d in files(&repo.join("data/study"), "") {
         let c = runspec::RunFolder::new(&d).config();

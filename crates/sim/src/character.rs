@@ -1,12 +1,13 @@
 //! The simulated character: the motion crate's [`Character`] with the run's body overrides
-//! (mass and gain scales) and fall-contact list applied. Names are resolved here, once.
+//! (mass and gain scales), fall-contact list and contact-fall switch applied. Names are resolved here, once.
 
 use motion::Character;
 
 use crate::config::SimConfig;
 use crate::error::{Error, Result};
 
-/// Applies `config`'s body overrides and fall-contact list to a copy of `character`.
+/// Applies `config`'s body overrides, fall-contact list and contact-fall switch to a copy of
+/// `character`: with `contact_fall` off, no body's ground contact is a fall.
 ///
 /// Unknown joint names are errors naming the config field.
 pub fn prepare_character(character: &Character, config: &SimConfig) -> Result<Character> {
@@ -44,6 +45,11 @@ pub fn prepare_character(character: &Character, config: &SimConfig) -> Result<Ch
         }
         for (b, f) in out.bodies.iter_mut().zip(flags) {
             b.fall_contact = f;
+        }
+    }
+    if !config.contact_fall {
+        for b in &mut out.bodies {
+            b.fall_contact = false;
         }
     }
     Ok(out)
@@ -89,6 +95,33 @@ mod tests {
             .map(|(_, j)| j.name.as_str())
             .collect();
         assert_eq!(feet, ["right_ankle", "left_ankle"]);
+    }
+
+    #[test]
+    fn crawl_fall_list_and_contact_fall_off() {
+        let c = humanoid();
+        // DeepMimic's crawl arguments: `--fall_contact_bodies 0 1 2` (root, chest, neck).
+        let cfg = SimConfig {
+            fall_contact_bodies: ["root", "chest", "neck"].map(String::from).to_vec(),
+            ..SimConfig::default()
+        };
+        let out = prepare_character(&c, &cfg).unwrap_or_else(|e| panic!("{e}"));
+        let falls: Vec<_> = out
+            .bodies
+            .iter()
+            .zip(&out.joints)
+            .filter(|(b, _)| b.fall_contact)
+            .map(|(_, j)| j.name.as_str())
+            .collect();
+        assert_eq!(falls, ["root", "chest", "neck"]);
+        // The roll's `--enable_char_contact_fall false`: no body is a fall body, whatever
+        // the list says.
+        let cfg = SimConfig {
+            contact_fall: false,
+            ..SimConfig::default()
+        };
+        let out = prepare_character(&c, &cfg).unwrap_or_else(|e| panic!("{e}"));
+        assert!(out.bodies.iter().all(|b| !b.fall_contact));
     }
 
     #[test]

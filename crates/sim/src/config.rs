@@ -117,6 +117,9 @@ pub struct SimConfig {
     /// character's own `fall_contact` flags. Default: every body except the ankles (the
     /// DeepMimic walk/run/jump arguments `--fall_contact_bodies 0 1 2 3 4 6 7 8 9 10 12 13 14`).
     pub fall_contact_bodies: Vec<String>,
+    /// Whether ground contact of a fall-contact body ends the episode at all (DeepMimic
+    /// `--enable_char_contact_fall`; its roll and get-up arguments turn it off). Default true.
+    pub contact_fall: bool,
     /// Half extent (m) of the ground in x and z; leaving it is a fall. Default none: the
     /// ground is unbounded, as DeepMimic's plane (Bullet's static plane has an effectively
     /// infinite AABB, so `HasFallen`'s bounds check never fires on it). A bound of 50 m ends
@@ -158,6 +161,7 @@ impl Default for SimConfig {
             ]
             .map(String::from)
             .to_vec(),
+            contact_fall: true,
             ground_half_extent_m: None,
             max_body_speed: 100.0,
             body_overrides: Vec::new(),
@@ -287,6 +291,10 @@ pub struct EpisodeConfig {
     /// `pose_termination_dist`). 0 turns it off. Default 0 (DeepMimic has none; the test
     /// protocol never uses it).
     pub pose_termination_m: f32,
+    /// Root-rotation fail: the episode fails when the root's rotation differs from the
+    /// reference's by more than π/2 (DeepMimic `--enable_root_rot_fail`, which every one of
+    /// its argument files leaves off). Default false.
+    pub root_rot_fail: bool,
     /// Fall-weighted starts (training only; `start_sampler`): with a boost `b > 0` the
     /// clip is cut into `start_bins` equal phase bins and a start is drawn from bin `k` in
     /// proportion to `1 + b · r_k`, `r_k` the share of the episodes started there that fell
@@ -307,6 +315,7 @@ impl Default for EpisodeConfig {
             start_clearance_m: 0.001,
             hold_end_secs: 0.0,
             pose_termination_m: 0.0,
+            root_rot_fail: false,
             start_fall_boost: 0.0,
             start_bins: 20,
         }

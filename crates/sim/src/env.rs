@@ -152,6 +152,8 @@ pub struct ImitationEnv {
     scratch_vel: PoseVel,
     scratch_kin: Kinematics,
     elapsed_secs: f64,
+    /// Clip time (s) the running episode started at.
+    start_time_secs: f64,
     time_limit_secs: f64,
     next_time_limit_secs: f64,
     counters: EnvCounters,
@@ -200,6 +202,7 @@ impl ImitationEnv {
             scratch_vel: PoseVel::zero(c),
             scratch_kin: Kinematics::new(c),
             elapsed_secs: 0.0,
+            start_time_secs: 0.0,
             time_limit_secs: model.episode.time_limit_secs,
             next_time_limit_secs: model.episode.time_limit_secs,
             counters: EnvCounters::default(),
@@ -304,8 +307,35 @@ impl ImitationEnv {
         self.reference.start(c, &m.clip, time_secs, offset);
         self.world.read_state(&mut self.state);
         self.elapsed_secs = 0.0;
+        self.start_time_secs = time_secs;
         self.counters.episodes += 1;
         self.write_obs(obs_out);
+    }
+
+    /// The control steps the running episode lasts when nothing ends it early: until its
+    /// time limit, or, for a clip that does not loop, until the step that plays the clip past
+    /// its end and hold time (a success), whichever comes first. `None` for a looping clip
+    /// without a time limit. The test protocol normalises returns by it. The clocks are
+    /// summed step by step as [`ImitationEnv::step`] sums them, so the count is exact.
+    pub fn possible_steps(&self) -> Option<u64> {
+        let m = &self.model;
+        let dt = m.control_dt_secs();
+        let clamp = m.clip.loop_mode() == LoopMode::Clamp;
+        let end_secs = m.clip.duration_secs() + m.episode.hold_end_secs;
+        if !clamp && !self.time_limit_secs.is_finite() {
+            return None;
+        }
+        let (mut elapsed, mut t_ref, mut k) = (0.0f64, self.start_time_secs, 0u64);
+        loop {
+            k += 1;
+            elapsed += dt;
+            t_ref += dt;
+            let done = (clamp && t_ref > end_secs)
+                || elapsed + termination::TIME_EPS_SECS >= self.time_limit_secs;
+            if done {
+                return Some(k);
+            }
+        }
     }
 
     /// One control step with a physical action; writes the next observation. After a
@@ -404,10 +434,16 @@ impl ImitationEnv {
                 .iter()
                 .zip(&self.reference.state().body_pos_m)
                 .any(|(s, r)| s.distance_squared(*r) > pose_limit * pose_limit);
+        let root_rot_off = m.episode.root_rot_fail
+            && termination::root_rot_too_far(
+                self.state.root_rot(),
+                self.reference.state().root_rot(),
+            );
         let o = StepObservation {
             fall_contact,
             pose_too_far,
             out_of_bounds: m.sim.off_the_ground(root),
+            root_rot_off,
             valid,
             elapsed_secs: self.elapsed_secs,
             time_limit_secs: self.time_limit_secs,

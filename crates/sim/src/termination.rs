@@ -52,6 +52,8 @@ pub struct StepObservation {
     pub pose_too_far: bool,
     /// The root left the ground's x/z bounds.
     pub out_of_bounds: bool,
+    /// The root's rotation is more than π/2 from the reference's, with `root_rot_fail` on.
+    pub root_rot_off: bool,
     /// Every state number is finite and no body is faster than the limit.
     pub valid: bool,
     /// Episode time after the step (s).
@@ -70,7 +72,7 @@ pub const TIME_EPS_SECS: f64 = 1e-9;
 pub fn check(o: &StepObservation) -> Done {
     if !o.valid {
         Done::Invalid
-    } else if o.fall_contact || o.out_of_bounds || o.pose_too_far {
+    } else if o.fall_contact || o.out_of_bounds || o.pose_too_far || o.root_rot_off {
         Done::Fail
     } else if o.clip_finished {
         Done::Success
@@ -84,7 +86,22 @@ pub fn check(o: &StepObservation) -> Done {
 /// The episode failed only because a body strayed beyond the pose-termination distance: a
 /// [`Done::Fail`] with no fall contact and the root inside the ground's bounds.
 pub fn ended_by_pose_limit(o: &StepObservation) -> bool {
-    check(o) == Done::Fail && o.pose_too_far && !o.fall_contact && !o.out_of_bounds
+    check(o) == Done::Fail
+        && o.pose_too_far
+        && !o.fall_contact
+        && !o.out_of_bounds
+        && !o.root_rot_off
+}
+
+/// The largest root-rotation difference (rad) that `root_rot_fail` allows (DeepMimic's
+/// `cSceneImitate::CheckRootRotFail`: π/2).
+pub const ROOT_ROT_FAIL_RAD: f32 = std::f32::consts::FRAC_PI_2;
+
+/// Whether the rotations `a` and `b` (unit quaternions) differ by more than
+/// [`ROOT_ROT_FAIL_RAD`]: the angle of `a⁻¹·b` is `2·acos(|a·b|)`, so the test is
+/// `|a·b| < cos(π/4)`.
+pub fn root_rot_too_far(a: glam::Quat, b: glam::Quat) -> bool {
+    a.dot(b).abs() < (0.5 * ROOT_ROT_FAIL_RAD).cos()
 }
 
 #[cfg(test)]
@@ -96,6 +113,7 @@ mod tests {
             fall_contact: false,
             pose_too_far: false,
             out_of_bounds: false,
+            root_rot_off: false,
             valid: true,
             elapsed_secs: 1.0,
             time_limit_secs: 20.0,
@@ -135,7 +153,32 @@ mod tests {
             }),
             Done::Success
         );
+        assert_eq!(
+            check(&StepObservation {
+                root_rot_off: true,
+                ..base()
+            }),
+            Done::Fail
+        );
         assert!(Done::Fail.is_terminal() && !Done::TimeLimit.is_terminal());
+    }
+
+    #[test]
+    fn root_rotation_fail_is_beyond_a_quarter_turn() {
+        use glam::{Quat, Vec3};
+        let r = Quat::from_axis_angle(Vec3::new(0.3, 1.0, -0.2).normalize_or_zero(), 0.7);
+        // Turned by 89 and 91 degrees about any axis, from any start.
+        for axis in [Vec3::X, Vec3::Y, Vec3::new(1.0, 1.0, 0.0).normalize_or_zero()] {
+            let near = r * Quat::from_axis_angle(axis, 89f32.to_radians());
+            let far = r * Quat::from_axis_angle(axis, 91f32.to_radians());
+            assert!(!root_rot_too_far(r, near), "{axis}");
+            assert!(root_rot_too_far(r, far), "{axis}");
+            // q and -q are the same rotation.
+            assert!(root_rot_too_far(r, -far) && !root_rot_too_far(r, -near));
+        }
+        // A half turn is far; no turn is not.
+        assert!(root_rot_too_far(Quat::IDENTITY, Quat::from_rotation_y(3.1)));
+        assert!(!root_rot_too_far(r, r));
     }
 
     #[test]
@@ -163,6 +206,10 @@ mod tests {
             },
             StepObservation {
                 valid: false,
+                ..far
+            },
+            StepObservation {
+                root_rot_off: true,
                 ..far
             },
         ] {

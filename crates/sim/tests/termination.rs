@@ -206,3 +206,126 @@ fn pose_termination_fails_a_drifting_character_from_the_second_step() {
     // A limit nothing can meet still spares the first step.
     assert_eq!(run(1e-6), [Done::Running, Done::Fail]);
 }
+
+#[test]
+fn with_contact_fall_off_the_head_on_the_ground_is_no_fall() {
+    let c = common::humanoid();
+    // The head-down start of `head_on_the_ground_is_a_fall`, with DeepMimic's roll switch
+    // (`--enable_char_contact_fall false`): the head lands and the episode goes on.
+    let (pose, sim) = common::head_down(&c);
+    let sim = SimConfig {
+        contact_fall: false,
+        ..sim
+    };
+    let (mut env, mut obs, action) = env_for(pose, LoopMode::Wrap, sim, fixed_start(1.0));
+    env.reset(&mut obs);
+    let dones: Vec<Done> = (0..30).map(|_| env.step(&action, &mut obs).done).collect();
+    assert!(dones[..29].iter().all(|d| *d == Done::Running), "{dones:?}");
+    assert_eq!(dones[29], Done::TimeLimit);
+}
+
+#[test]
+fn root_rotation_fail_ends_an_episode_whose_reference_turns_away() {
+    let c = common::humanoid();
+    let standing = common::standing_pose(&c, 0.001);
+    // The reference stands still for 1 s, then turns 120 degrees about the vertical in the
+    // next second (a clamped clip of 2 s); the character holds the standing pose, and its
+    // root, which no PD target turns, keeps its heading. The reference is 90 degrees away
+    // at 1.75 s: after control step 52 (1.733 s, 88 degrees) and by step 53 (1.767 s, 92).
+    let mut turned = standing.clone();
+    turned.root_rot = glam::Quat::from_rotation_y(120f32.to_radians()) * turned.root_rot;
+    let clip = motion::MotionClip::new(
+        "turning",
+        LoopMode::Clamp,
+        vec![standing.clone(), standing.clone(), turned],
+        vec![1.0, 1.0, 1.0],
+        6.0,
+    )
+    .unwrap();
+    let run = |root_rot_fail: bool| -> (usize, Done) {
+        let episode = EpisodeConfig {
+            root_rot_fail,
+            ..fixed_start(20.0)
+        };
+        let model = Arc::new(
+            EnvModel::new(
+                &c,
+                clip.clone(),
+                SimConfig::default(),
+                episode,
+                &RewardConfig::default(),
+            )
+            .unwrap(),
+        );
+        let mut env = ImitationEnv::new(model.clone(), 1).unwrap();
+        let mut obs = vec![0.0; model.obs_dim()];
+        let mut action = vec![0.0; model.act_dim()];
+        model.action_space.encode_pose(&standing, &mut action);
+        env.reset(&mut obs);
+        let mut steps = 0;
+        loop {
+            steps += 1;
+            let done = env.step(&action, &mut obs).done;
+            if done != Done::Running {
+                return (steps, done);
+            }
+        }
+    };
+    // Off (DeepMimic's default): the clip plays to its end, the first step whose clock,
+    // 1/30 s summed step by step, is past 2 s (step 60: the sum lands a hair above 2).
+    let mut t = 0.0f64;
+    let end = (1..).find(|_| {
+        t += 1.0 / 30.0;
+        t > 2.0
+    });
+    assert_eq!(Some(run(false)), end.map(|k| (k, Done::Success)));
+    // On: a fail within two steps of the quarter turn (the standing root drifts a little).
+    let (steps, done) = run(true);
+    assert_eq!(done, Done::Fail);
+    assert!((51..=55).contains(&steps), "failed at step {steps}");
+}
+
+#[test]
+fn possible_steps_are_the_steps_an_unbroken_episode_lasts() {
+    let c = common::humanoid();
+    let pose = common::standing_pose(&c, 0.001);
+    // A clamped 1 s still clip from 0: the 31st step is the first past its end (the
+    // success test above); from 0.5 s, 0.5 / (1/30) = 15 steps reach the end and the 16th
+    // passes it. A 20 s time limit does not bind; a 0.2 s one (6 steps) does.
+    for (start_secs, limit_secs, expected) in [(0.0, 20.0, 31), (0.5, 20.0, 16), (0.0, 0.2, 6)] {
+        let episode = EpisodeConfig {
+            start_time_secs: start_secs,
+            ..fixed_start(limit_secs)
+        };
+        let (mut env, mut obs, action) =
+            env_for(pose.clone(), LoopMode::Clamp, SimConfig::default(), episode);
+        env.reset(&mut obs);
+        assert_eq!(env.possible_steps(), Some(expected), "start {start_secs} s");
+        let mut steps = 0;
+        while env.step(&action, &mut obs).done == Done::Running {
+            steps += 1;
+        }
+        assert_eq!(
+            steps + 1,
+            expected,
+            "start {start_secs} s: the episode itself"
+        );
+    }
+    // A looping clip: the time limit alone (1 s at 30 Hz); none without one.
+    let (mut env, mut obs, _) = env_for(
+        pose.clone(),
+        LoopMode::Wrap,
+        SimConfig::default(),
+        fixed_start(1.0),
+    );
+    env.reset(&mut obs);
+    assert_eq!(env.possible_steps(), Some(30));
+    let (mut env, mut obs, _) = env_for(
+        pose,
+        LoopMode::Wrap,
+        SimConfig::default(),
+        fixed_start(f64::INFINITY),
+    );
+    env.reset(&mut obs);
+    assert_eq!(env.possible_steps(), None);
+}

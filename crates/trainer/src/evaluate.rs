@@ -1,7 +1,9 @@
 //! The test protocol (DeepMimic's, docs/DEEPMIMIC.md §6; success rate and MPJPE as PHC's,
 //! docs/PEERS.md §4): deterministic episodes of `test_episode_secs` from random reference times, ended only
 //! by falls (no pose termination); normalised return = mean undiscounted return / the
-//! episode's control steps (600 for 20 s at 30 Hz).
+//! episode's control steps (600 for 20 s at 30 Hz). A clip that does not loop ends as a
+//! success once played past its end, so each episode could last only the steps from its
+//! start to there: its normalised return is the returns' sum over those steps' sum.
 
 use std::sync::Arc;
 
@@ -15,7 +17,9 @@ pub struct EvalReport {
     pub episodes: usize,
     /// Mean undiscounted return.
     pub mean_return: f64,
-    /// `mean_return` / control steps per test episode.
+    /// `mean_return` / control steps per test episode; for a clip that does not loop, the
+    /// summed return / the summed steps each episode could last (to the clip's end and
+    /// hold time, at most the test length).
     pub normalized_return: f64,
     /// Mean episode length (control steps).
     pub episode_len_mean: f64,
@@ -115,6 +119,13 @@ pub fn evaluate_part(
     envs.par_iter_mut()
         .zip(obs.par_chunks_mut(d))
         .for_each(|(e, o)| e.reset(o));
+    let steps_max = (model.episode.time_limit_secs * model.sim.control_hz)
+        .round()
+        .max(1.0);
+    let possible_steps: f64 = envs
+        .iter()
+        .map(|e| e.possible_steps().map_or(steps_max, |k| k as f64))
+        .sum();
     let mut actions = vec![0.0f32; n * a];
     let mut active = vec![true; n];
     let mut ret = vec![0.0f64; n];
@@ -178,6 +189,7 @@ pub fn evaluate_part(
         flight_samples: flight.samples as f64,
         flight_airborne: flight.airborne as f64,
         flight_spans: flight.flight as f64,
+        possible_steps,
     })
 }
 
@@ -217,6 +229,8 @@ pub struct EvalSums {
     pub flight_airborne: f64,
     /// Of those, in flight (spans of at least 0.1 s at least 3 cm up).
     pub flight_spans: f64,
+    /// Per episode, the control steps it could last ([`sim::ImitationEnv::possible_steps`]).
+    pub possible_steps: f64,
 }
 
 impl EvalSums {
@@ -239,6 +253,7 @@ impl EvalSums {
             self.flight_airborne,
             self.pose_terminations,
             self.flight_spans,
+            self.possible_steps,
         ]
     }
 
@@ -262,6 +277,7 @@ impl EvalSums {
             flight_airborne: g(13),
             pose_terminations: g(14),
             flight_spans: g(15),
+            possible_steps: g(16),
         }
     }
 
@@ -287,7 +303,12 @@ impl EvalSums {
         Ok(EvalReport {
             episodes: self.episodes as usize,
             mean_return,
-            normalized_return: mean_return / steps_max,
+            normalized_return: if model.clip.loop_mode() == motion::LoopMode::Wrap {
+                // Every episode could last the whole test.
+                mean_return / steps_max
+            } else {
+                self.ret / self.possible_steps.max(1.0)
+            },
             episode_len_mean: self.len / k,
             falls: self.falls as usize,
             invalid_episodes: self.invalid as usize,
@@ -386,5 +407,76 @@ impl Tally {
         self.mpjpe_local_sum_m += l / nj as f64;
         self.steps += 1;
         body / nj as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, reason = "test code")]
+    use super::*;
+    use motion::LoopMode;
+
+    /// A 1 s clip holding the humanoid's rest pose, standing 1 mm up, and the policy that
+    /// holds it (its PD targets are the pose): the character stands through every episode.
+    fn still(loop_mode: LoopMode, test_secs: f64) -> (Arc<EnvModel>, Vec<f32>) {
+        let c = motion::character_toml::load(&test_data::humanoid_file()).unwrap();
+        let mut pose = motion::Pose::rest(&c);
+        let mut kin = motion::Kinematics::new(&c);
+        kin.compute(&c, &pose);
+        pose.root_pos_m.y = 0.001 - kin.lowest_y(&c, 0..c.num_joints());
+        let clip = motion::MotionClip::new(
+            "still pose",
+            loop_mode,
+            vec![pose.clone(), pose.clone()],
+            vec![1.0, 1.0],
+            6.0,
+        )
+        .unwrap();
+        let model = EnvModel::new(
+            &c,
+            clip,
+            sim::SimConfig::default(),
+            sim::EpisodeConfig::default(),
+            &sim::RewardConfig::default(),
+        )
+        .unwrap();
+        let mut action = vec![0.0; model.act_dim()];
+        model.action_space.encode_pose(&pose, &mut action);
+        (test_model(&model, test_secs).unwrap(), action)
+    }
+
+    fn run(model: &Arc<EnvModel>, action: &[f32]) -> (EvalSums, EvalReport) {
+        let a = action.len();
+        let mut act = |_: &[f32], rows: usize, out: &mut [f32]| {
+            for r in 0..rows {
+                out[r * a..(r + 1) * a].copy_from_slice(action);
+            }
+        };
+        let sums = evaluate_part(model, 0..4, 7, &mut act).unwrap();
+        (sums, sums.report(model).unwrap())
+    }
+
+    #[test]
+    fn a_clip_that_does_not_loop_is_normalised_by_the_steps_it_allows() {
+        // Clamped: each episode ends as a success at the clip's end, after at most 31 of the
+        // test's 600 steps (random starts in [0, 1) s). Standing through all of them, the
+        // possible steps are the steps run, and the NR is the mean reward per step, close
+        // to 1 (the standing test's per-step reward is above 0.9), not about 15/600.
+        let (model, action) = still(LoopMode::Clamp, 20.0);
+        let (sums, report) = run(&model, &action);
+        assert_eq!(report.falls, 0);
+        assert_eq!(sums.possible_steps, sums.len);
+        assert!(sums.len <= 4.0 * 31.0, "{}", sums.len);
+        assert_eq!(report.normalized_return, sums.ret / sums.len);
+        assert!(report.normalized_return > 0.9, "{report:?}");
+    }
+
+    #[test]
+    fn a_looping_clip_is_normalised_by_the_test_length() {
+        // Looping: every episode could last the whole test, here 2 s: 60 steps at 30 Hz.
+        let (model, action) = still(LoopMode::Wrap, 2.0);
+        let (sums, report) = run(&model, &action);
+        assert_eq!(sums.possible_steps, 4.0 * 60.0);
+        assert_eq!(report.normalized_return, report.mean_return / 60.0);
     }
 }

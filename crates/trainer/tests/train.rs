@@ -293,18 +293,20 @@ fn every_shipped_run_config_checks() {
         return;
     }
     let mut n = 0;
-    for entry in std::fs::read_dir(repo().join("data/runs")).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "toml") {
-            let (ok, out, err) = trainer(&["--check", path.to_str().unwrap()]);
-            assert!(ok && out.contains(": ok"), "{}: {out}{err}", path.display());
-            assert!(out.contains("197 obs, 36 actions"), "{out}");
-            n += 1;
+    for dir in ["data/runs", "data/runs/suite"] {
+        for entry in std::fs::read_dir(repo().join(dir)).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                let (ok, out, err) = trainer(&["--check", path.to_str().unwrap()]);
+                assert!(ok && out.contains(": ok"), "{}: {out}{err}", path.display());
+                assert!(out.contains("197 obs, 36 actions"), "{out}");
+                n += 1;
+            }
         }
     }
     // walk, walk_paper, run, run_heavy_left_hip, jump_hop, jump_hop_repaired, run_paper,
-    // jump, smoke.
-    assert!(n >= 9, "only {n} run configs");
+    // smoke; the suite's backflip, crawl, jump, kick, punch, roll, spin, dance_a.
+    assert!(n >= 16, "only {n} run configs");
 }
 
 #[test]
