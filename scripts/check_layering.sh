@@ -6,6 +6,7 @@
 #   sim      physics: no learning, no GPU
 #   policy   checkpoint + plain-Rust inference: no tch, no physics, no GPU
 #   runspec  run-file environment sections: no learning, no GPU
+#   playback a trained run played (open, evaluate, push test, record): never libtorch, no GPU
 #   ppo      learning: no physics, no GPU
 #   trainer  the binary: no GPU
 #   viewer   the app: never libtorch
@@ -19,16 +20,17 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 # crate: forbidden dependency names (matched against `cargo tree` package names)
 rules=(
-  "atomic_write:motion sim policy runspec ppo trainer viewer rapier3d tch torch-sys wgpu egui eframe"
-  "motion:rapier3d tch torch-sys wgpu egui eframe sim ppo policy viewer trainer"
-  "sim:tch torch-sys wgpu egui eframe ppo policy viewer trainer"
+  "atomic_write:motion sim policy runspec playback ppo trainer viewer rapier3d tch torch-sys wgpu egui eframe"
+  "motion:rapier3d tch torch-sys wgpu egui eframe sim runspec playback ppo policy viewer trainer"
+  "sim:tch torch-sys wgpu egui eframe runspec playback ppo policy viewer trainer"
   "policy:tch torch-sys rapier3d wgpu egui eframe motion sim ppo viewer trainer"
   "runspec:tch torch-sys wgpu egui eframe ppo policy viewer trainer"
-  "ppo:rapier3d wgpu egui eframe sim viewer trainer"
+  "playback:tch torch-sys wgpu egui eframe ppo viewer trainer"
+  "ppo:rapier3d wgpu egui eframe sim runspec playback viewer trainer"
   "trainer:wgpu egui eframe viewer"
   "viewer:tch torch-sys ppo trainer"
   "fuzz:tch torch-sys wgpu egui eframe ppo viewer trainer"
-  "test_data:motion sim policy runspec ppo trainer viewer rapier3d tch torch-sys wgpu egui eframe"
+  "test_data:motion sim policy runspec playback ppo trainer viewer rapier3d tch torch-sys wgpu egui eframe"
 )
 
 members=$(cargo metadata --no-deps --format-version 1 --offline \

@@ -168,7 +168,11 @@ mod tests {
         use glam::{Quat, Vec3};
         let r = Quat::from_axis_angle(Vec3::new(0.3, 1.0, -0.2).normalize_or_zero(), 0.7);
         // Turned by 89 and 91 degrees about any axis, from any start.
-        for axis in [Vec3::X, Vec3::Y, Vec3::new(1.0, 1.0, 0.0).normalize_or_zero()] {
+        for axis in [
+            Vec3::X,
+            Vec3::Y,
+            Vec3::new(1.0, 1.0, 0.0).normalize_or_zero(),
+        ] {
             let near = r * Quat::from_axis_angle(axis, 89f32.to_radians());
             let far = r * Quat::from_axis_angle(axis, 91f32.to_radians());
             assert!(!root_rot_too_far(r, near), "{axis}");

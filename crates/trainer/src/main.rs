@@ -5,11 +5,7 @@ mod adapter;
 mod cluster;
 mod commands;
 mod config;
-mod evaluate;
 mod paths;
-mod push_spec;
-mod push_test;
-mod run_policy;
 mod test_hooks;
 mod train;
 

@@ -15,14 +15,10 @@ pub enum Error {
     /// The environment could not be built.
     #[error(transparent)]
     Sim(#[from] sim::Error),
-    /// A checkpoint and an environment that do not belong together.
-    #[error("{}: {msg}", path.display())]
-    Mismatch {
-        /// The checkpoint.
-        path: PathBuf,
-        /// What differs.
-        msg: String,
-    },
+    /// A run folder or checkpoint that cannot be opened, or a checkpoint and an environment
+    /// that do not belong together.
+    #[error(transparent)]
+    Playback(#[from] playback::Error),
     /// A path that is neither what was asked for nor readable.
     #[error("{}: {msg}", path.display())]
     Path {

@@ -12,7 +12,7 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use sim::{CharState, Done, EnvModel, ImitationEnv, RewardTerms};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::source::{MetricsRow, Source, read_metrics};
 
 mod follow;
@@ -116,14 +116,16 @@ impl Session {
                 run_dir,
                 checkpoint,
             } => {
-                let spec = runspec::EnvSpec::load_run_file(
-                    &runspec::RunFolder::new(run_dir.as_path()).config(),
-                )?;
-                let built = viewing_model(spec)?;
-                let policy = policy::Policy::load(checkpoint)?;
-                check_fits(&policy, &built.0, checkpoint)?;
+                // The run as `trainer eval` opens it; watched without its episode limits.
+                let run = playback::TrainedRun::open(checkpoint)?;
+                let built = viewing_model(run.spec)?;
                 let (metrics, problem) = read_metrics(run_dir);
-                (built, Driver::Policy(Box::new(policy)), metrics, problem)
+                (
+                    built,
+                    Driver::Policy(Box::new(run.policy)),
+                    metrics,
+                    problem,
+                )
             }
             Source::Clip { motion, character } => {
                 let mut spec = runspec::EnvSpec::default();
@@ -301,32 +303,4 @@ impl Session {
     pub fn root_m(&self) -> Vec3 {
         self.state().root_pos_m()
     }
-}
-
-fn check_fits(policy: &policy::Policy, model: &EnvModel, path: &Path) -> Result<()> {
-    if policy.obs_dim() != model.obs_dim() || policy.act_dim() != model.act_dim() {
-        return Err(Error::Mismatch {
-            path: path.to_owned(),
-            msg: format!(
-                "a policy for {} observations and {} actions; the run's character {} has {} and {}",
-                policy.obs_dim(),
-                policy.act_dim(),
-                model.character.name,
-                model.obs_dim(),
-                model.act_dim()
-            ),
-        });
-    }
-    if let Some(name) = policy.checkpoint.meta("character")
-        && name != model.character.name
-    {
-        return Err(Error::Mismatch {
-            path: path.to_owned(),
-            msg: format!(
-                "a checkpoint for the character {name}; this run's character is {}",
-                model.character.name
-            ),
-        });
-    }
-    Ok(())
 }

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 
+use playback::RunTarget;
 use runspec::RunFolder;
 pub use runspec::{MetricsRow, read_metrics};
 
@@ -28,50 +29,22 @@ pub enum Source {
 }
 
 impl Source {
-    /// A run folder, a checkpoint inside `<run>/checkpoints/`, or (for any other file) a
-    /// clip played on the default character.
+    /// A run folder, a checkpoint inside `<run>/checkpoints/` (both as
+    /// [`RunTarget::locate`] finds them), or (for any other file) a clip played on the
+    /// default character.
     pub fn from_path(path: &Path) -> Result<Self> {
-        if path.is_dir() {
-            let checkpoint = RunFolder::new(path).latest();
-            if !RunFolder::is_run_folder(path) {
-                return Err(Error::Path {
-                    path: path.to_owned(),
-                    msg: "not a run folder: no config.toml (the trainer writes runs/<name>/ \
-                          with config.toml, metrics.jsonl and checkpoints/)"
-                        .into(),
-                });
-            }
-            if !checkpoint.is_file() {
-                return Err(Error::Path {
-                    path: path.to_owned(),
-                    msg: "no checkpoints/latest.safetensors yet in this run folder".into(),
-                });
-            }
+        let is_checkpoint = path.extension().is_some_and(|e| e == "safetensors");
+        if path.is_dir() || (path.is_file() && is_checkpoint) {
+            let t = RunTarget::locate(path)?;
             return Ok(Self::Run {
-                run_dir: path.to_owned(),
-                checkpoint,
+                run_dir: t.run_dir,
+                checkpoint: t.checkpoint,
             });
         }
         if !path.is_file() {
             return Err(Error::Path {
                 path: path.to_owned(),
                 msg: "no such run folder, checkpoint or clip".into(),
-            });
-        }
-        if path.extension().is_some_and(|e| e == "safetensors") {
-            let run_dir = path
-                .parent()
-                .and_then(Path::parent)
-                .filter(|r| RunFolder::is_run_folder(r))
-                .ok_or_else(|| Error::Path {
-                    path: path.to_owned(),
-                    msg: "a checkpoint must sit in <run folder>/checkpoints/ beside the run's \
-                          config.toml"
-                        .into(),
-                })?;
-            return Ok(Self::Run {
-                run_dir: run_dir.to_owned(),
-                checkpoint: path.to_owned(),
             });
         }
         Ok(Self::Clip {
@@ -92,11 +65,12 @@ impl Source {
             Self::Run {
                 run_dir,
                 checkpoint,
-            } => {
-                let ck = name(checkpoint);
-                let ck = ck.trim_end_matches(".safetensors");
-                format!("{} ({ck})", name(run_dir))
+            } => RunTarget {
+                run_dir: run_dir.clone(),
+                config: RunFolder::new(run_dir.as_path()).config(),
+                checkpoint: checkpoint.clone(),
             }
+            .label(),
             Self::Clip { motion, .. } => name(motion),
         }
     }

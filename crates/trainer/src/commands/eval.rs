@@ -5,9 +5,7 @@ use std::sync::Arc;
 
 use anyhow::Result;
 
-use crate::evaluate;
-use crate::push_test;
-use crate::run_policy::RunPolicy;
+use playback::{TrainedRun, evaluate, push_test};
 
 /// Arguments of `trainer eval`.
 #[derive(clap::Args)]
@@ -52,7 +50,7 @@ pub struct Args {
     pub push_phases: usize,
 }
 
-fn push_test(args: &Args, run: &RunPolicy) -> Result<()> {
+fn push_test(args: &Args, run: &TrainedRun) -> Result<()> {
     let c = &run.model.character;
     let body = match &args.push_body {
         None => 0,
@@ -74,7 +72,7 @@ fn push_test(args: &Args, run: &RunPolicy) -> Result<()> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        println!("checkpoint {}", run.checkpoint.display());
+        println!("checkpoint {}", run.checkpoint().display());
         print!("{report}");
     }
     Ok(())
@@ -82,18 +80,19 @@ fn push_test(args: &Args, run: &RunPolicy) -> Result<()> {
 
 /// Runs `trainer eval`.
 pub fn run(args: &Args) -> Result<()> {
-    let mut run = RunPolicy::open(&args.target)?;
+    let mut run = TrainedRun::open(&args.target)?;
     if args.push_test {
         return push_test(args, &run);
     }
-    let mut model = evaluate::test_model(&run.model, run.cfg.train.test_episode_secs)?;
+    let test = run.test;
+    let mut model = evaluate::test_model(&run.model, test.episode_secs)?;
     if args.pose_termination {
         let pose_termination_m = run.model.episode.pose_termination_m;
         if pose_termination_m <= 0.0 {
             anyhow::bail!(
                 "--pose-termination: {} has [episode] pose_termination_m = 0 (off): the run's \
                  training episodes fail only by falls, as the test's do; nothing to keep",
-                run.config.display()
+                run.config().display()
             );
         }
         model = run.model_with(sim::EpisodeConfig {
@@ -101,9 +100,9 @@ pub fn run(args: &Args) -> Result<()> {
             ..model.episode.clone()
         })?;
     }
-    let (cfg, ck_path) = (run.cfg.clone(), run.checkpoint.clone());
+    let ck_path = run.checkpoint().to_owned();
     let mut act = |obs: &[f32], rows: usize, out: &mut [f32]| run.act_rows(obs, rows, out);
-    let episodes = args.episodes.unwrap_or(cfg.train.test_episodes).max(1);
+    let episodes = args.episodes.unwrap_or(test.episodes).max(1);
     let report = evaluate::evaluate(&Arc::clone(&model), episodes, args.seed, &mut act)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -114,7 +113,7 @@ pub fn run(args: &Args) -> Result<()> {
             "normalized return  {:.4}  (mean return {:.1} of {:.0})",
             report.normalized_return,
             report.mean_return,
-            cfg.train.test_episode_secs * cfg.sim.control_hz
+            test.episode_secs * model.sim.control_hz
         );
         println!(
             "episode length     {:.1} control steps",

@@ -8,11 +8,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context as _, Result, bail};
 use motion::bvh::Bvh;
 use motion::bvh_write::{BvhUnits, save_bvh};
-use motion::{Character, Kinematics, LoopMode, MotionClip, Pose, deepmimic};
-use sim::{CharState, Done, ImitationEnv};
-
-use crate::push_spec::PushSpec;
-use crate::run_policy::RunPolicy;
+use motion::{Character, LoopMode, MotionClip, deepmimic};
+use playback::record::{End, RecordSpec, Recording, clip_error_m, physics_steps_per_frame};
+use playback::{PushSpec, TrainedRun};
 
 /// Arguments of `trainer export`.
 #[derive(clap::Args)]
@@ -81,146 +79,6 @@ fn format_of(out: &Path) -> Result<Format> {
     }
 }
 
-/// The simulated motion, one entry per output frame.
-struct Recording {
-    poses: Vec<Pose>,
-    /// Body centres (m) and joint origins (m) of the simulation at each frame.
-    body_pos_m: Vec<Vec<glam::Vec3>>,
-    joint_pos_m: Vec<Vec<glam::Vec3>>,
-    /// Seconds recorded and why the export stopped.
-    secs: f64,
-    end: End,
-}
-
-/// Why an export ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum End {
-    /// After `--secs`.
-    Complete,
-    /// The character fell.
-    Fell,
-    /// The simulation became invalid (non-finite or exploding); its last step is dropped.
-    Invalid,
-}
-
-impl Recording {
-    fn add(&mut self, c: &Character, state: &CharState) {
-        let mut pose = Pose::rest(c);
-        state.pose_into(c, &mut pose);
-        self.poses.push(pose);
-        self.body_pos_m.push(state.body_pos_m.clone());
-        self.joint_pos_m.push(state.joint_pos_m.clone());
-    }
-
-    fn truncate(&mut self, frames: usize) {
-        self.poses.truncate(frames);
-        self.body_pos_m.truncate(frames);
-        self.joint_pos_m.truncate(frames);
-    }
-}
-
-/// Physics steps per output frame: `sim_hz / fps`, which must be a whole number.
-fn physics_steps_per_frame(sim_hz: f64, control_hz: f64, fps: Option<f64>) -> Result<u64> {
-    let fps = fps.unwrap_or(control_hz);
-    let k = sim_hz / fps;
-    anyhow::ensure!(
-        fps > 0.0 && fps.is_finite() && (k - k.round()).abs() < 1e-9 && k.round() >= 1.0,
-        "--fps {fps}: the frame rate must divide the run's physics rate ({sim_hz} Hz), \
-         e.g. {control_hz} (the control rate) or {sim_hz}"
-    );
-    Ok(k.round() as u64)
-}
-
-/// Runs the policy and records the motion.
-fn record(run: &mut RunPolicy, args: &Args, steps_per_frame: u64) -> Result<Recording> {
-    anyhow::ensure!(
-        args.secs > 0.0 && args.secs.is_finite(),
-        "--secs {}: expected a positive number of seconds",
-        args.secs
-    );
-    if let Some(p) = args.start_phase {
-        anyhow::ensure!(
-            (0.0..=1.0).contains(&p),
-            "--start-phase {p}: expected a phase from 0 to 1"
-        );
-    }
-    let c = run.model.character.clone();
-    let pushes = crate::push_spec::resolve_all(&args.pushes, &c)?;
-    let episode = sim::EpisodeConfig {
-        time_limit_secs: args.secs,
-        random_start: args.seed.is_some(),
-        start_time_secs: args.start_phase.unwrap_or(0.0) * run.model.clip.duration_secs(),
-        pose_termination_m: 0.0,
-        ..run.model.episode.clone()
-    };
-    let model = run.model_with(episode)?;
-    let seed = sim::vec_env::env_seed(args.seed.unwrap_or(0), 0);
-    let mut env = ImitationEnv::new(model.clone(), seed).context("building the environment")?;
-    let mut obs = vec![0.0f32; model.obs_dim()];
-    let mut action = vec![0.0f32; model.act_dim()];
-    env.reset(&mut obs);
-    let mut rec = Recording {
-        poses: Vec::new(),
-        body_pos_m: Vec::new(),
-        joint_pos_m: Vec::new(),
-        secs: 0.0,
-        end: End::Complete,
-    };
-    rec.add(&c, env.state());
-    let mut physics_steps = 0u64;
-    let mut scratch = CharState::new(&c);
-    // In start order and never overlapping (resolve_all checks), so each push is given in
-    // full before the next replaces it.
-    let mut pending = pushes.into_iter().peekable();
-    let frame_secs = steps_per_frame as f64 / model.sim.sim_hz;
-    loop {
-        let t = env.elapsed_secs();
-        if let Some(p) = pending.next_if(|p| p.at_secs <= t + 1e-9) {
-            env.push_heading(p.body, p.force_heading_n, p.secs);
-        }
-        run.act_rows(&obs, 1, &mut action);
-        let frames_before = rec.poses.len();
-        let info = env.step_observed(&action, &mut obs, &mut |world| {
-            physics_steps += 1;
-            if physics_steps.is_multiple_of(steps_per_frame) {
-                world.read_state(&mut scratch);
-                rec.add(&c, &scratch);
-            }
-        });
-        match info.done {
-            Done::Running => {}
-            Done::Fail => {
-                rec.end = End::Fell;
-                break;
-            }
-            Done::Invalid => {
-                // The step's frames may hold non-finite numbers: keep the motion up to it.
-                rec.truncate(frames_before);
-                rec.end = End::Invalid;
-                break;
-            }
-            _ => break,
-        }
-    }
-    // A fall ends its control step at the physics step where it happens: the frames say
-    // how long the motion is.
-    rec.secs = (rec.poses.len() - 1) as f64 * frame_secs;
-    Ok(rec)
-}
-
-/// Largest distance (m) between the bodies of `poses` (forward kinematics) and `bodies`.
-fn clip_error_m(c: &Character, poses: &[Pose], bodies: &[Vec<glam::Vec3>]) -> f32 {
-    let mut k = Kinematics::new(c);
-    let mut worst = 0.0f32;
-    for (pose, want) in poses.iter().zip(bodies) {
-        k.compute(c, pose);
-        for (t, w) in k.world_from_body.iter().zip(want) {
-            worst = worst.max(t.translation.distance(*w));
-        }
-    }
-    worst
-}
-
 /// Reads the written file back and returns the largest distance (m) between its bodies and
 /// the simulation's, and the frames it holds. A BVH goes through our BVH reader's own
 /// kinematics (its joint transforms), not the character's.
@@ -287,11 +145,20 @@ const READ_BACK_TOLERANCE_M: f32 = 0.001;
 /// Runs `trainer export`.
 pub fn run(args: &Args) -> Result<()> {
     let format = format_of(&args.out)?;
-    let mut run = RunPolicy::open(&args.target)?;
+    let mut run = TrainedRun::open(&args.target)?;
     let steps_per_frame =
         physics_steps_per_frame(run.model.sim.sim_hz, run.model.sim.control_hz, args.fps)?;
     let fps = run.model.sim.sim_hz / steps_per_frame as f64;
-    let rec = record(&mut run, args, steps_per_frame)?;
+    let rec = playback::record::record(
+        &mut run,
+        &RecordSpec {
+            secs: args.secs,
+            start_phase: args.start_phase.unwrap_or(0.0),
+            seed: args.seed,
+            steps_per_frame,
+            pushes: args.pushes.clone(),
+        },
+    )?;
     let c = run.model.character.clone();
     let frame_secs = 1.0 / fps;
     let units = match args.units {
@@ -329,7 +196,7 @@ pub fn run(args: &Args) -> Result<()> {
             End::Fell => ": the character fell, the export ends there",
             End::Invalid => ": the simulation became invalid, the export ends at the step before",
         },
-        run.checkpoint.display()
+        run.checkpoint().display()
     );
     println!(
         "read back: {frames} frames, bodies within {:.4} mm of the simulation (largest error)",
@@ -349,23 +216,6 @@ pub fn run(args: &Args) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_frame_rate_must_divide_the_physics_rate() {
-        assert_eq!(physics_steps_per_frame(120.0, 30.0, None).unwrap(), 4);
-        assert_eq!(
-            physics_steps_per_frame(120.0, 30.0, Some(120.0)).unwrap(),
-            1
-        );
-        assert_eq!(
-            physics_steps_per_frame(1200.0, 30.0, Some(60.0)).unwrap(),
-            20
-        );
-        for bad in [25.0, 240.0, 0.0, -30.0, f64::NAN] {
-            let err = physics_steps_per_frame(120.0, 30.0, Some(bad)).unwrap_err();
-            assert!(err.to_string().contains("must divide"), "{err}");
-        }
-    }
 
     #[test]
     fn the_output_name_picks_the_format() {

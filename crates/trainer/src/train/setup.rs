@@ -9,7 +9,7 @@ use anyhow::{Context as _, Result};
 use crate::adapter::{self, SimEnvs};
 use crate::cluster;
 use crate::config::RunConfig;
-use crate::evaluate;
+use playback::evaluate;
 use ppo::Collective;
 use runspec::run_folder::RunFolder;
 

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::evaluate::EvalReport;
+use playback::EvalReport;
 
 /// Where the trainer stands, saved beside the agent state.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]

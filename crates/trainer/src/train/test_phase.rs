@@ -9,7 +9,7 @@ use anyhow::Result;
 use super::Trainer;
 use super::state::iter_seed;
 use crate::cluster;
-use crate::evaluate::{self, EvalReport};
+use playback::evaluate::{self, EvalReport};
 use ppo::Collective;
 use runspec::run_folder;
 
@@ -70,5 +70,5 @@ pub(super) fn test(
     let part = evaluate::evaluate_part(model, first..first + count, seed, &mut act)?;
     let mut sums = part.to_vec();
     comm.sum_f64(&mut sums);
-    evaluate::EvalSums::from_vec(&sums).report(model)
+    Ok(evaluate::EvalSums::from_vec(&sums).report(model)?)
 }

@@ -8,7 +8,9 @@
 use std::path::Path;
 use std::time::SystemTime;
 
-use super::{Driver, Session, check_fits};
+use playback::run::check_fits;
+
+use super::{Driver, Session};
 use crate::error::Result;
 use crate::source::{Source, read_metrics};
 

@@ -1,4 +1,4 @@
-//! `trainer eval --push-test`: the largest push a policy survives, DeepMimic's protocol
+//! The push test (`trainer eval --push-test`): the largest push a policy survives, DeepMimic's protocol
 //! (paper §9, Table 3: a force on the pelvis for 0.2 s; the humanoid's walk survives 240 N
 //! forward and 300 N sideways).
 //!
@@ -13,11 +13,12 @@
 
 use std::sync::Arc;
 
-use anyhow::{Context as _, Result};
 use glam::Vec3;
 use rayon::prelude::*;
 use serde::Serialize;
 use sim::{Done, EnvModel, ImitationEnv};
+
+use crate::error::{Error, Result};
 
 /// Seconds of the policy's own motion before the push.
 pub const SETTLE_SECS: f64 = 0.5;
@@ -118,12 +119,16 @@ fn push_phases(model: &EnvModel, push_secs: f64, n: usize) -> Result<Vec<f64>> {
     }
     let dur = model.clip.duration_secs();
     let (lo, hi) = (SETTLE_SECS / dur, 1.0 - (push_secs + SURVIVE_SECS) / dur);
-    anyhow::ensure!(
-        hi >= lo,
-        "the clip does not loop and lasts {dur:.2} s: a push trial needs {:.2} s of it \
-         ({SETTLE_SECS} s before the push, the push, {SURVIVE_SECS} s after)",
-        SETTLE_SECS + push_secs + SURVIVE_SECS
-    );
+    if hi < lo {
+        return Err(Error::arg(
+            "--push-test",
+            format!(
+                "the clip does not loop and lasts {dur:.2} s: a push trial needs {:.2} s of it \
+                 ({SETTLE_SECS} s before the push, the push, {SURVIVE_SECS} s after)",
+                SETTLE_SECS + push_secs + SURVIVE_SECS
+            ),
+        ));
+    }
     Ok((0..n)
         .map(|k| lo + (hi - lo) * (k as f64 + 0.5) / n as f64)
         .collect())
@@ -170,8 +175,8 @@ fn threshold_n(
     phase: f64,
     dir: Vec3,
 ) -> Result<Option<f64>> {
-    let mut env =
-        ImitationEnv::new(Arc::clone(model), 0).context("building a push-test environment")?;
+    let mut env = ImitationEnv::new(Arc::clone(model), 0)
+        .map_err(|e| Error::env("building a push-test environment", e))?;
     let start = start_time_secs(model, phase);
     let mut trial = |f: f64| survives(&mut env, &mut policy, cfg, start, dir, f);
     if !trial(0.0) {
@@ -198,12 +203,15 @@ pub fn run(
     policy: &policy::Policy,
     cfg: &PushTestConfig,
 ) -> Result<PushTestReport> {
-    anyhow::ensure!(cfg.phases >= 1, "--push-phases must be at least 1");
-    anyhow::ensure!(
-        cfg.push_secs > 0.0 && cfg.push_secs.is_finite(),
-        "--push-secs {}: expected a positive duration",
-        cfg.push_secs
-    );
+    if cfg.phases < 1 {
+        return Err(Error::arg("--push-phases", "must be at least 1"));
+    }
+    if !(cfg.push_secs > 0.0 && cfg.push_secs.is_finite()) {
+        return Err(Error::arg(
+            format!("--push-secs {}", cfg.push_secs),
+            "expected a positive duration",
+        ));
+    }
     let model = trial_model(model, cfg.push_secs)?;
     let phases = push_phases(&model, cfg.push_secs, cfg.phases)?;
     let jobs: Vec<(usize, usize)> = (0..DIRECTIONS.len())

@@ -1,5 +1,5 @@
 //! The test protocol (DeepMimic's, docs/DEEPMIMIC.md §6; success rate and MPJPE as PHC's,
-//! docs/PEERS.md §4): deterministic episodes of `test_episode_secs` from random reference times, ended only
+//! docs/PEERS.md §4): deterministic episodes of `[train] test_episode_secs` from random reference times, ended only
 //! by falls (no pose termination); normalised return = mean undiscounted return / the
 //! episode's control steps (600 for 20 s at 30 Hz). A clip that does not loop ends as a
 //! success once played past its end, so each episode could last only the steps from its
@@ -9,6 +9,8 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 use sim::{Done, EnvModel, ImitationEnv};
+
+use crate::error::{Error, Result};
 
 /// Results of a test phase.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -91,7 +93,7 @@ pub fn evaluate(
     episodes: usize,
     seed: u64,
     act: &mut ActFn<'_>,
-) -> anyhow::Result<EvalReport> {
+) -> Result<EvalReport> {
     evaluate_part(model, 0..episodes, seed, act)?.report(model)
 }
 
@@ -103,17 +105,16 @@ pub fn evaluate_part(
     range: std::ops::Range<usize>,
     seed: u64,
     act: &mut ActFn<'_>,
-) -> anyhow::Result<EvalSums> {
-    use anyhow::Context as _;
+) -> Result<EvalSums> {
     use rayon::prelude::*;
     let (d, a) = (model.obs_dim(), model.act_dim());
     let episodes = range.len();
     let mut envs = range
         .map(|i| {
             ImitationEnv::new(model.clone(), sim::vec_env::env_seed(seed, i))
-                .with_context(|| format!("building test environment {i}"))
+                .map_err(|e| Error::env(format!("building test environment {i}"), e))
         })
-        .collect::<anyhow::Result<Vec<ImitationEnv>>>()?;
+        .collect::<Result<Vec<ImitationEnv>>>()?;
     let n = envs.len();
     let mut obs = vec![0.0f32; n * d];
     envs.par_iter_mut()
@@ -282,8 +283,7 @@ impl EvalSums {
     }
 
     /// The test's report, with the clip's own flight for comparison.
-    pub fn report(&self, model: &EnvModel) -> anyhow::Result<EvalReport> {
-        use anyhow::Context as _;
+    pub fn report(&self, model: &EnvModel) -> Result<EvalReport> {
         let c = &model.character;
         let steps_max = (model.episode.time_limit_secs * model.sim.control_hz)
             .round()
@@ -298,8 +298,11 @@ impl EvalSums {
         });
         let sim_flight = meter.flight(model.clip.duration_secs());
         let err_n = self.steps.max(1.0);
-        let clip_flight = motion::airborne::clip_flight(c, &model.clip)
-            .context("measuring the clip's own flight")?;
+        let clip_flight =
+            motion::airborne::clip_flight(c, &model.clip).map_err(|source| Error::Motion {
+                what: "measuring the clip's own flight",
+                source,
+            })?;
         Ok(EvalReport {
             episodes: self.episodes as usize,
             mean_return,

@@ -1,10 +1,12 @@
-//! `--push BODY:FORCE:SECS@T`: a push given on the command line (`trainer export`).
+//! `--push BODY:FORCE:SECS@T`: a push given on the command line (`trainer export`), and
+//! its body resolved against a character.
 
 use std::str::FromStr;
 
-use anyhow::Result;
 use glam::Vec3;
 use motion::Character;
+
+use crate::error::{Error, Result};
 
 /// A push as written: body name, force, duration and start time.
 #[derive(Clone, Debug, PartialEq)]
@@ -86,10 +88,13 @@ impl PushSpec {
     pub fn resolve(&self, character: &Character) -> Result<ResolvedPush> {
         let body = character.joint_index(&self.body).ok_or_else(|| {
             let names: Vec<&str> = character.joints.iter().map(|j| j.name.as_str()).collect();
-            anyhow::anyhow!(
-                "--push: the character has no body '{}' (bodies: {})",
-                self.body,
-                names.join(", ")
+            Error::arg(
+                "--push",
+                format!(
+                    "the character has no body '{}' (bodies: {})",
+                    self.body,
+                    names.join(", ")
+                ),
             )
         })?;
         Ok(ResolvedPush {
@@ -111,13 +116,17 @@ pub fn resolve_all(specs: &[PushSpec], character: &Character) -> Result<Vec<Reso
         .collect::<Result<Vec<_>>>()?;
     pushes.sort_by(|a, b| a.at_secs.total_cmp(&b.at_secs));
     for w in pushes.windows(2) {
-        anyhow::ensure!(
-            w[1].at_secs >= w[0].at_secs + w[0].secs - 1e-9,
-            "--push: the push at {} s starts before the one at {} s ends ({} s): pushes may not overlap",
-            w[1].at_secs,
-            w[0].at_secs,
-            w[0].at_secs + w[0].secs
-        );
+        if w[1].at_secs < w[0].at_secs + w[0].secs - 1e-9 {
+            return Err(Error::arg(
+                "--push",
+                format!(
+                    "the push at {} s starts before the one at {} s ends ({} s): pushes may not overlap",
+                    w[1].at_secs,
+                    w[0].at_secs,
+                    w[0].at_secs + w[0].secs
+                ),
+            ));
+        }
     }
     Ok(pushes)
 }
