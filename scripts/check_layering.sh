@@ -56,4 +56,21 @@ for rule in "${rules[@]}"; do
     echo "layering: $crate ok ($(wc -l <<<"$deps") packages, none of: $forbidden)"
   fi
 done
+# Within motion: the core never uses the offline tools (motion::mocap), and a character does
+# not use the kinematics built on it (ARCHITECTURE.md, "Crates").
+core_uses=$(grep -rn "crate::mocap\|motion::mocap" crates/motion/src --include=*.rs \
+  | grep -v "^crates/motion/src/mocap/" | grep -v "^[^:]*:[0-9]*: *//" || true)
+if [ -n "$core_uses" ]; then
+  echo "layering: FAIL: motion's core uses motion::mocap:" >&2
+  echo "$core_uses" >&2
+  failed=1
+else
+  echo "layering: motion's core ok (no use of mocap)"
+fi
+if grep -n "crate::kinematics\|Kinematics" crates/motion/src/character.rs | grep -v "^[0-9]*: *//"; then
+  echo "layering: FAIL: motion::character uses kinematics (a cycle)" >&2
+  failed=1
+else
+  echo "layering: motion::character ok (no use of kinematics)"
+fi
 exit $failed

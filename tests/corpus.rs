@@ -9,7 +9,7 @@
 use std::path::Path;
 
 use e2e::{files, humanoid, repo_root};
-use motion::{bvh::Bvh, character_toml, deepmimic};
+use motion::{character_toml, deepmimic, mocap::bvh::Bvh};
 
 fn corpus(kind: &str) -> std::path::PathBuf {
     repo_root().join("tests/corpus").join(kind)

@@ -82,7 +82,8 @@ pub fn all(dirs: &SeedDirs) -> Result<Vec<Target>, String> {
     let corpus = repo.join("tests/corpus");
     let humanoid =
         motion::character_toml::load(&repo.join("data/characters/humanoid3d.toml")).map_err(err)?;
-    let legs_bvh = motion::bvh::Bvh::load(&corpus.join("joint_map/two_legs.bvh")).map_err(err)?;
+    let legs_bvh =
+        motion::mocap::bvh::Bvh::load(&corpus.join("joint_map/two_legs.bvh")).map_err(err)?;
     let mut targets = Vec::new();
 
     // Character TOML.
@@ -177,7 +178,7 @@ pub fn all(dirs: &SeedDirs) -> Result<Vec<Target>, String> {
         "BVH motion capture",
         seeds,
         "fuzz/take.bvh",
-        |t, s| motion::bvh::Bvh::parse(t, s).map(|_| ()),
+        |t, s| motion::mocap::bvh::Bvh::parse(t, s).map(|_| ()),
     ));
 
     // Joint map TOML (onto the humanoid, from tests/corpus/joint_map/two_legs.bvh).
@@ -191,7 +192,7 @@ pub fn all(dirs: &SeedDirs) -> Result<Vec<Target>, String> {
         "BVH joint map TOML",
         seeds,
         "fuzz/map.toml",
-        move |t, s| motion::retarget::JointMap::parse(t, s, &h, &legs_bvh).map(|_| ()),
+        move |t, s| motion::mocap::retarget::JointMap::parse(t, s, &h, &legs_bvh).map(|_| ()),
     ));
 
     // A run folder's config.toml (and a run.toml's environment sections) as the viewer reads

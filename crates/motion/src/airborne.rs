@@ -17,7 +17,7 @@ use crate::math::Transform;
 use crate::pose::Pose;
 
 /// Gravity (m/s²), DeepMimic's value: the simulation's, and the one by which a clip's flight
-/// is judged ballistic ([`crate::hop_repair`]).
+/// is judged ballistic ([`crate::mocap::hop_repair`]).
 pub const GRAVITY_M_PER_S2: f32 = 9.8;
 
 /// Clearance (m) above which a character counts as airborne: 2 cm, above the few millimetres

@@ -229,25 +229,6 @@ impl Character {
         out
     }
 
-    /// The feet: end-effector joints whose body is, in the rest pose, within 0.15 m of the
-    /// lowest body point of the whole character (the ankles of the humanoid, not its wrists).
-    pub fn foot_joints(&self) -> Vec<usize> {
-        let rest = crate::kinematics::rest_body_transforms(self);
-        let lows: Vec<f32> = self
-            .bodies
-            .iter()
-            .zip(&rest)
-            .map(|(b, t)| b.shape.lowest_y(t))
-            .collect();
-        let lowest = lows.iter().copied().fold(f32::INFINITY, f32::min);
-        self.joints
-            .iter()
-            .enumerate()
-            .filter(|(i, j)| j.end_effector && lows[*i] < lowest + 0.15)
-            .map(|(i, _)| i)
-            .collect()
-    }
-
     /// Left/right pairs guessed from names: `right_X` ↔ `left_X` (also `r_`/`l_`).
     pub fn mirror_pairs_from_names(joints: &[Joint]) -> Vec<(usize, usize)> {
         let mut pairs = Vec::new();

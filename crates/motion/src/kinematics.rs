@@ -133,3 +133,24 @@ pub fn rest_body_transforms(character: &Character) -> Vec<Transform> {
     k.compute(character, &Pose::rest(character));
     k.world_from_body
 }
+
+/// The feet of `character`: end-effector joints whose body is, in the rest pose, within
+/// 0.15 m of the lowest body point of the whole character (the ankles of the humanoid, not
+/// its wrists).
+pub fn foot_joints(character: &Character) -> Vec<usize> {
+    let rest = rest_body_transforms(character);
+    let lows: Vec<f32> = character
+        .bodies
+        .iter()
+        .zip(&rest)
+        .map(|(b, t)| b.shape.lowest_y(t))
+        .collect();
+    let lowest = lows.iter().copied().fold(f32::INFINITY, f32::min);
+    character
+        .joints
+        .iter()
+        .enumerate()
+        .filter(|(i, j)| j.end_effector && lows[*i] < lowest + 0.15)
+        .map(|(i, _)| i)
+        .collect()
+}

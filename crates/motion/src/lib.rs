@@ -7,33 +7,36 @@
 //! - Reads, validates and writes DeepMimic motion clips, and samples them at any time exactly
 //!   as DeepMimic does ([`MotionClip`]), with filtered reference velocities ([`velocity`]).
 //! - Forward kinematics of poses and velocities ([`Kinematics`]), mirroring ([`mirror`]).
-//! - Parses BVH ([`bvh`]) and retargets BVH takes onto a character ([`retarget`]), with a quality
-//!   report, inspects clips ([`inspect`], [`airborne`]) and repairs a hop whose cycle is
-//!   incomplete ([`hop_repair`]).
+//! - Measures a character's time off the ground and its flight ([`airborne`]).
+//! - The offline motion-capture tools, in [`mocap`]: parses and writes BVH, retargets BVH
+//!   takes onto a character with a quality report, inspects clips and repairs a hop whose
+//!   cycle is incomplete.
 //!
 //! # What this crate does not do
 //! No physics, no learning, no rendering: it depends on glam, serde, serde_json, toml, thiserror and the
 //! workspace's atomic_write only.
+//!
+//! # Layout
+//! The core (`character`, `character_toml`, `deepmimic`, `clip`, `pose`, `velocity`,
+//! `kinematics`, `mirror`, `math`, `airborne`, `error`) never uses [`mocap`]; `character`
+//! does not use `kinematics` (what needs a character's rest pose, such as its feet, is in
+//! `kinematics`).
 //!
 //! # Conventions
 //! Metres, kilograms, seconds, radians. y is up, characters face +x, +z is their right.
 //! Quaternions are glam's; DeepMimic's w-first order is converted only in [`deepmimic`].
 
 pub mod airborne;
-pub mod bvh;
-pub mod bvh_write;
 pub mod character;
 pub mod character_toml;
 pub mod clip;
 pub mod deepmimic;
 pub mod error;
-pub mod hop_repair;
-pub mod inspect;
 pub mod kinematics;
 pub mod math;
 pub mod mirror;
+pub mod mocap;
 pub mod pose;
-pub mod retarget;
 pub mod velocity;
 
 pub use character::{Body, Character, Joint, JointKind, Shape};

@@ -32,8 +32,7 @@ fn humanoid_toml_has_the_published_figures() {
     );
     assert_eq!(kinds.iter().filter(|k| **k == JointKind::Fixed).count(), 2);
     // The feet are the ankles (end effectors nearest the ground), not the wrists.
-    let feet: Vec<&str> = c
-        .foot_joints()
+    let feet: Vec<&str> = motion::kinematics::foot_joints(&c)
         .iter()
         .map(|&j| c.joints[j].name.as_str())
         .collect();

@@ -241,8 +241,8 @@ fn a_clip_measured_against_another_character_is_an_error() {
         &common::repo_root().join("tests/corpus/character/small_valid.toml"),
     )
     .unwrap();
-    assert!(motion::inspect::inspect(&c, &clip).is_ok());
-    let e = motion::inspect::inspect(&small, &clip)
+    assert!(motion::mocap::inspect::inspect(&c, &clip).is_ok());
+    let e = motion::mocap::inspect::inspect(&small, &clip)
         .unwrap_err()
         .to_string();
     assert!(e.contains("do not have this character's"), "{e}");

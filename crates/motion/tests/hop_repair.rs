@@ -1,4 +1,4 @@
-//! The hop repair (`motion::hop_repair`) against numbers worked out by hand: a synthetic hop
+//! The hop repair (`motion::mocap::hop_repair`) against numbers worked out by hand: a synthetic hop
 //! under g / 1.5², whose speed-up is 1.5 by construction, and the study's jump hop, whose
 //! ballistic flight time follows from the heights `trainer inspect-motion --frames` prints.
 #![allow(clippy::unwrap_used, reason = "test code")]
@@ -6,8 +6,8 @@
 mod common;
 
 use motion::airborne::{GRAVITY_M_PER_S2, clip_flight_track, standing_root_height_m};
-use motion::hop_repair::{HopRepairOptions, repair_hop};
-use motion::inspect::loop_closure;
+use motion::mocap::hop_repair::{HopRepairOptions, repair_hop};
+use motion::mocap::inspect::loop_closure;
 use motion::{Character, Kinematics, LoopMode, MotionClip, Pose, deepmimic};
 
 const FPS: f64 = 60.0;

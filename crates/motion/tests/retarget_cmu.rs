@@ -10,8 +10,8 @@
 
 mod common;
 
-use motion::bvh::Bvh;
-use motion::retarget::{JointMap, RetargetOptions, retarget};
+use motion::mocap::bvh::Bvh;
+use motion::mocap::retarget::{JointMap, RetargetOptions, retarget};
 use motion::{JointKind, Kinematics};
 
 #[test]

@@ -13,8 +13,8 @@
 use std::fmt::Write as _;
 
 use glam::{EulerRot, Quat, Vec3};
-use motion::bvh::Bvh;
-use motion::retarget::{JointMap, RetargetOptions, Transfer, retarget};
+use motion::mocap::bvh::Bvh;
+use motion::mocap::retarget::{JointMap, RetargetOptions, Transfer, retarget};
 
 /// One joint of the synthetic skeleton: name, parent, offset (m, BVH axes: y up, facing +z,
 /// +x the skeleton's left), and an End Site offset for leaves.

@@ -1,13 +1,13 @@
 //! `trainer export RUN|CHECKPOINT --out FILE.bvh|FILE.txt`: plays a policy deterministically
 //! in its run's own environment and writes the simulated character's motion as a BVH take
-//! (layout: `motion::bvh_write`) or a DeepMimic clip, then reads the file back and checks it
+//! (layout: `motion::mocap::bvh_write`) or a DeepMimic clip, then reads the file back and checks it
 //! against the simulation.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, Result, bail};
-use motion::bvh::Bvh;
-use motion::bvh_write::{BvhUnits, save_bvh};
+use motion::mocap::bvh::Bvh;
+use motion::mocap::bvh_write::{BvhUnits, save_bvh};
 use motion::{Character, LoopMode, MotionClip, deepmimic};
 use playback::record::{End, RecordSpec, Recording, clip_error_m, physics_steps_per_frame};
 use playback::{PushSpec, TrainedRun};

@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 
 use anyhow::{Context as _, Result, bail};
-use motion::retarget::{JointMap, RetargetOptions, UpAxis, retarget};
-use motion::{LoopMode, bvh::Bvh, deepmimic};
+use motion::mocap::retarget::{JointMap, RetargetOptions, UpAxis, retarget};
+use motion::{LoopMode, deepmimic, mocap::bvh::Bvh};
 
 /// Arguments of `trainer import-bvh`.
 #[derive(clap::Args)]

@@ -27,7 +27,7 @@ pub fn run(args: &Args) -> Result<()> {
         crate::paths::load_character(args.character.as_deref(), args.controller.as_deref())?;
     let clip = motion::deepmimic::load_clip(&args.clip, &character)?;
     println!("{} (character {})", args.clip.display(), character.name);
-    print!("{}", motion::inspect::inspect(&character, &clip)?);
+    print!("{}", motion::mocap::inspect::inspect(&character, &clip)?);
     if args.frames {
         println!("frames (every 1/30 s; heights in m above the ground)");
         println!("  time_s  root_y   com_y  lowest_y  lowest_body     airborne");

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use motion::hop_repair::{DEFAULT_TRANSITION_SECS, HopRepairOptions, repair_hop};
+use motion::mocap::hop_repair::{DEFAULT_TRANSITION_SECS, HopRepairOptions, repair_hop};
 use motion::{airborne, deepmimic};
 
 /// Arguments of `trainer repair-motion`.
@@ -78,6 +78,6 @@ pub fn run(args: &Args) -> Result<()> {
         args.out.display(),
         r.clip.num_frames()
     );
-    print!("{}", motion::inspect::inspect(&character, &r.clip)?);
+    print!("{}", motion::mocap::inspect::inspect(&character, &r.clip)?);
     Ok(())
 }

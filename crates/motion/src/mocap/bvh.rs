@@ -4,7 +4,7 @@
 //! Rotation channels are applied in the order they are listed: `Zrotation Yrotation Xrotation`
 //! means `R = Rz · Ry · Rx` (angles in degrees in the file, radians here). A joint's local
 //! transform is `translate(offset + position channels) · R`. Lengths stay in the file's units
-//! and axes; [`crate::retarget`] converts them.
+//! and axes; [`crate::mocap::retarget`] converts them.
 
 use std::path::Path;
 

@@ -26,12 +26,12 @@ pub use quality::{JointError, RetargetReport};
 
 use glam::{Quat, Vec3};
 
-use crate::bvh::Bvh;
 use crate::character::{Character, JointKind};
 use crate::clip::{LoopMode, MotionClip};
 use crate::error::{Error, Result};
 use crate::kinematics::Kinematics;
 use crate::math::{heading_rad, rotation_between, rotation_between_frames, twist_angle};
+use crate::mocap::bvh::Bvh;
 use crate::pose::{JointCoord, Pose};
 
 /// The BVH's up axis.
@@ -192,7 +192,7 @@ fn rest_alignment(
     conv: Quat,
 ) -> Vec<Bone> {
     let children = character.children();
-    let feet = character.foot_joints();
+    let feet = crate::kinematics::foot_joints(character);
     map.pairs
         .iter()
         .map(|&(j, b)| {
@@ -372,7 +372,7 @@ fn align_and_ground(character: &Character, poses: &mut [Pose], align_start: bool
     if !ground {
         return;
     }
-    let feet = character.foot_joints();
+    let feet = crate::kinematics::foot_joints(character);
     let mut k = Kinematics::new(character);
     let lowest = poses
         .iter()

@@ -1,5 +1,5 @@
 //! BVH writer: a character's poses as a Biovision hierarchy that DCC tools (Blender,
-//! MotionBuilder, game engines) and our own reader ([`crate::bvh`]) read.
+//! MotionBuilder, game engines) and our own reader ([`crate::mocap::bvh`]) read.
 //!
 //! Layout, fixed and documented here once:
 //! - One BVH joint per character joint, same names, same tree; `OFFSET` = the joint's offset
@@ -283,8 +283,8 @@ mod tests {
     use glam::Vec3;
 
     use super::*;
-    use crate::bvh::Bvh;
     use crate::kinematics::Kinematics;
+    use crate::mocap::bvh::Bvh;
     use crate::pose::JointCoord;
 
     fn humanoid() -> Character {

@@ -5,7 +5,7 @@ use std::fmt;
 
 use crate::character::Character;
 use crate::clip::MotionClip;
-use crate::inspect::{FootStats, LoopClosure, fmt_feet, ground_stats, loop_closure};
+use crate::mocap::inspect::{FootStats, LoopClosure, fmt_feet, ground_stats, loop_closure};
 
 /// Error of one mapped joint over the take: for a bone-direction transfer the angle between
 /// the character's and the BVH's bone direction, for a rest-relative one the angle between

@@ -165,7 +165,7 @@ pub fn foot_pitch_deg(rotation: glam::Quat) -> f32 {
 /// Per-foot contact statistics and the deepest ground penetration of any body (m, ≥ 0).
 pub fn ground_stats(character: &Character, clip: &MotionClip) -> Result<(Vec<FootStats>, f32)> {
     clip.check_layout(character)?;
-    let feet = character.foot_joints();
+    let feet = crate::kinematics::foot_joints(character);
     let mut k = Kinematics::new(character);
     let mut lowest = vec![f32::INFINITY; feet.len()];
     let mut contact_sum = vec![0.0_f32; feet.len()];

@@ -14,9 +14,9 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-use crate::bvh::Bvh;
 use crate::character::Character;
 use crate::error::{Error, Result, read_text};
+use crate::mocap::bvh::Bvh;
 
 /// A BVH → character joint map.
 #[derive(Clone, Debug, PartialEq)]
@@ -248,7 +248,7 @@ mod tests {
         let joints = names
             .iter()
             .enumerate()
-            .map(|(i, (n, p))| crate::bvh::BvhJoint {
+            .map(|(i, (n, p))| crate::mocap::bvh::BvhJoint {
                 name: (*n).to_owned(),
                 parent: *p,
                 offset: glam::Vec3::ZERO,

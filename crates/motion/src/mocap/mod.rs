@@ -1,0 +1,12 @@
+//! The offline motion-capture tools, apart from the core (characters, clips, poses,
+//! kinematics): BVH reading ([`bvh`]) and writing ([`bvh_write`]), retargeting a BVH take
+//! onto a character ([`retarget`]), clip inspection ([`inspect`]) and the repair of a hop
+//! whose cycle is incomplete ([`hop_repair`]). The trainer's `import-bvh`, `export`,
+//! `inspect-motion` and `repair-motion` commands use them; training and the viewer need
+//! only the core.
+
+pub mod bvh;
+pub mod bvh_write;
+pub mod hop_repair;
+pub mod inspect;
+pub mod retarget;
