@@ -9,8 +9,9 @@
 #      present)
 #   5. scripts/setup-bvhio.sh: bvhio (PyPI) in .venv, the independent BVH reader that checks
 #      `trainer export` (no-op when present)
-#   6. cargo test --workspace --features trainer/mpi --locked, then one summary line
-#      "N passed, N failed, N skipped" and the reason for each skip
+#   6. cargo test --workspace --features trainer/mpi --locked --no-fail-fast (every test
+#      binary runs even after one fails), then one summary line "N passed, N failed,
+#      N skipped", the reason for each skip and the name of each failed test
 # Tests that need the shared data set (beside this checkout) print "SKIP <test>: <why>" and pass
 # when it is absent; the summary counts them (a test that skips only a part counts too).
 # Extra arguments go to cargo test (e.g. `scripts/test.sh -p motion`).
@@ -30,11 +31,13 @@ status=0
 # --nocapture so that each test's SKIP line reaches the log (cargo hides a passing test's
 # output otherwise).
 if printf '%s\n' "$@" | grep -qx -- '--'; then set -- "$@" --nocapture; else set -- "$@" -- --nocapture; fi
-cargo test --locked "$@" 2>&1 | tee "$log" || status=$?
+cargo test --locked --no-fail-fast "$@" 2>&1 | tee "$log" || status=$?
 skips=$(grep -o 'SKIP .*' "$log" | sort -u || true)
 # cargo prints one "test result" line per test binary; add them up.
 awk -v skipped="$(printf '%s' "$skips" | grep -c . || true)" \
   '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i } }
    END { printf "%d passed, %d failed, %d skipped\n", p, f, skipped }' "$log"
 [ -z "$skips" ] || printf '%s\n' "$skips"
+failed=$(sed -n 's/^test \(.*\) \.\.\. FAILED$/FAILED \1/p' "$log" | sort -u)
+[ -z "$failed" ] || printf '%s\n' "$failed"
 exit "$status"

@@ -419,6 +419,45 @@ fn a_sample_budget_below_the_first_iteration_is_refused() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+#[test]
+fn a_run_name_that_is_a_path_is_refused_and_nothing_is_written() {
+    let Some((dir, cfg)) = smoke("run_name", 96) else {
+        return;
+    };
+    let cfg = cfg.to_str().unwrap();
+    // The run folder is <runs_dir>/<name>: a name with a path in it would write elsewhere.
+    let outside = dir.join("x");
+    for name in [
+        "../x".to_string(),
+        outside.display().to_string(),
+        "a/b".into(),
+        "..".into(),
+        String::new(),
+    ] {
+        let set = format!("train.name={name:?}");
+        let (ok, _, err) = trainer(&[cfg, "--set", &set]);
+        assert!(
+            !ok && err.contains("train.name") && err.contains("plain folder name"),
+            "{name:?}: {err}"
+        );
+    }
+    assert!(!outside.exists() && !dir.join("runs").exists());
+    let (ok, out, err) = trainer(&["--check", cfg, "--set", "train.name=\"walk_s2.b\""]);
+    assert!(ok && out.contains("run walk_s2.b in"), "{out}{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn eval_refuses_zero_episodes() {
+    let walk = repo().join("data/study/walk");
+    if !walk.join("config.toml").is_file() {
+        println!("SKIP eval_refuses_zero_episodes: no data/study/walk");
+        return;
+    }
+    let (ok, out, err) = trainer(&["eval", walk.to_str().unwrap(), "--episodes", "0"]);
+    assert!(!ok && err.contains("--episodes 0"), "{out}{err}");
+}
+
 /// The study's rows as shipped under data/study (docs/STUDY.md).
 const STUDY_ROWS: [&str; 6] = [
     "walk",
@@ -431,31 +470,52 @@ const STUDY_ROWS: [&str; 6] = [
 
 #[test]
 fn every_shipped_study_folder_evaluates() {
-    let study = repo().join("data/study");
-    let Ok(entries) = std::fs::read_dir(&study) else {
-        println!("SKIP every_shipped_study_folder_evaluates: no data/study yet");
-        return;
-    };
-    let mut n = 0;
-    for entry in entries {
+    // data/study is committed: every row of the study is there (docs/STUDY.md), and so is
+    // each skill of the suite that has been shipped to data/suite.
+    let mut rows = shipped_folders_evaluate("data/study", &STUDY_ROWS);
+    rows.sort();
+    let mut want = STUDY_ROWS.to_vec();
+    want.sort();
+    assert_eq!(rows, want, "data/study");
+    let skills = shipped_folders_evaluate("data/suite", &SUITE_SKILLS);
+    println!(
+        "{} study folders and {} suite skills evaluated",
+        rows.len(),
+        skills.len()
+    );
+}
+
+/// The suite's skills (docs/STUDY.md, "The suite"; data/runs/suite).
+const SUITE_SKILLS: [&str; 8] = [
+    "backflip", "crawl", "jump", "kick", "punch", "roll", "spin", "dance_a",
+];
+
+/// Evaluates every run folder under `dir` (2 episodes, from another directory as a user of
+/// a fresh checkout would) and returns their names, each of which must be in `names`.
+fn shipped_folders_evaluate(dir: &str, names: &[&str]) -> Vec<String> {
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir(repo().join(dir)).unwrap() {
         let path = entry.unwrap().path();
         if !path.is_dir() {
             continue;
         }
         let row = path.file_name().unwrap().to_string_lossy().into_owned();
         assert!(
-            STUDY_ROWS.contains(&row.as_str()),
-            "data/study/{row} is not a row of the study"
+            names.contains(&row.as_str()),
+            "{dir}/{row} is not one of {names:?}"
         );
         // Its clip must be there (the DeepMimic clips come from scripts/setup-data.sh).
         let text = std::fs::read_to_string(path.join("config.toml")).unwrap();
-        assert!(text.contains(&format!("name = \"{row}\"")), "{row}: {text}");
-        // From another directory, as a user of a fresh checkout would.
+        assert!(
+            text.contains(&format!("name = \"{row}\""))
+                || text.contains(&format!("name = \"suite_{row}\"")),
+            "{row}: {text}"
+        );
         let (ok, out, err) = trainer_in(
             &std::env::temp_dir(),
             &["eval", path.to_str().unwrap(), "--episodes", "2", "--json"],
         );
-        assert!(ok, "data/study/{row}: {out}\n{err}");
+        assert!(ok, "{dir}/{row}: {out}\n{err}");
         let v: serde_json::Value = serde_json::from_str(&out).unwrap();
         assert!(
             v["normalized_return"].as_f64().unwrap() > 0.0,
@@ -466,7 +526,7 @@ fn every_shipped_study_folder_evaluates() {
         assert!(invalid <= v["falls"].as_u64().unwrap(), "{row}: {out}");
         let ck = policy::Checkpoint::load(&path.join("checkpoints/latest.safetensors")).unwrap();
         assert!(ck.samples > 0, "{row}");
-        n += 1;
+        found.push(row);
     }
-    println!("{n} study folders evaluated");
+    found
 }

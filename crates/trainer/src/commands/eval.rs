@@ -12,7 +12,7 @@ use playback::{TrainedRun, evaluate, push_test};
 pub struct Args {
     /// A run folder (its latest checkpoint) or a checkpoint file inside a run folder.
     pub target: PathBuf,
-    /// Test episodes. Default: the run's `test_episodes` (32).
+    /// Test episodes, at least 1. Default: the run's `test_episodes` (32).
     #[arg(long)]
     pub episodes: Option<usize>,
     /// Print the report as JSON (keys normalized_return, success_rate, mpjpe_mm,
@@ -80,6 +80,9 @@ fn push_test(args: &Args, run: &TrainedRun) -> Result<()> {
 
 /// Runs `trainer eval`.
 pub fn run(args: &Args) -> Result<()> {
+    if args.episodes == Some(0) {
+        anyhow::bail!("--episodes 0: expected at least 1 test episode");
+    }
     let mut run = TrainedRun::open(&args.target)?;
     if args.push_test {
         return push_test(args, &run);
@@ -102,7 +105,7 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let ck_path = run.checkpoint().to_owned();
     let mut act = |obs: &[f32], rows: usize, out: &mut [f32]| run.act_rows(obs, rows, out);
-    let episodes = args.episodes.unwrap_or(test.episodes).max(1);
+    let episodes = args.episodes.unwrap_or(test.episodes);
     let report = evaluate::evaluate(&Arc::clone(&model), episodes, args.seed, &mut act)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
