@@ -34,6 +34,12 @@ impl RunFolder {
         self.root.join("metrics.jsonl")
     }
 
+    /// `metrics.bad.jsonl`: the metrics lines a resume found unreadable (a torn last line
+    /// of a killed write, a hand edit), moved aside so that no byte is lost.
+    pub fn metrics_bad(&self) -> PathBuf {
+        self.root.join("metrics.bad.jsonl")
+    }
+
     /// `checkpoints/`.
     pub fn checkpoints(&self) -> PathBuf {
         self.root.join("checkpoints")

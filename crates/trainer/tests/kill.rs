@@ -1,9 +1,11 @@
 //! Hard kills: the smoke configuration with a checkpoint every iteration (so that kills land
-//! in checkpoint and metrics writes too) is killed with SIGKILL at 10 pseudo-random moments
-//! and resumed with `--resume` each time. After every kill, every file of the run folder
-//! parses, metrics.jsonl holds iterations 1..n in order with no torn or repeated line, and
-//! the resume starts at most `STATE_SAVE_EVERY_ITERS` (10) iterations before the last line
-//! written. Then the run finishes. SIGTERM stops a run cleanly, with the resume command.
+//! in checkpoint and metrics writes too) is killed with SIGKILL at 20 pseudo-random moments,
+//! the first before its first state save, and resumed with `--resume` each time. After every
+//! kill, every file of the run folder parses, metrics.jsonl holds iterations 1..n in order
+//! with no torn or repeated line, and the resume starts at most `STATE_SAVE_EVERY_ITERS` (10)
+//! iterations before the last line written (or, with no state saved yet, starts the run
+//! over from its config.toml). Then the run finishes. SIGTERM stops a run cleanly, with the
+//! resume command.
 #![allow(
     clippy::unwrap_used,
     reason = "test code: a failed unwrap is a failed test"
@@ -97,15 +99,18 @@ fn check_files(run: &Path) {
 }
 
 #[test]
-fn ten_hard_kills_lose_at_most_one_save_interval_and_the_run_finishes() {
-    let iterations = 60;
+fn twenty_hard_kills_lose_at_most_one_save_interval_and_the_run_finishes() {
+    // Long enough that no start runs to the end before its kill: each start adds at most
+    // 22 lines (and loses up to a save interval), 20 starts at most 440.
+    let iterations = 500;
     let Some((dir, cfg)) = config("kill", iterations) else {
         return;
     };
     let run = dir.join("runs/smoke");
     // Kill moments from a fixed linear congruential sequence: after 3-22 more metrics lines
-    // than the previous start left (13-32 for a fresh run), plus 0-99 ms, so that kills fall at random points of an
+    // than the previous start left, plus 0-99 ms, so that kills fall at random points of an
     // iteration (rollout, update, test, metrics and checkpoint writes) whatever the speed.
+    // The first kill comes 1-5 lines into the fresh run, before its first state save.
     let mut x: u64 = 12345;
     let mut next = || {
         x = x
@@ -115,19 +120,21 @@ fn ten_hard_kills_lose_at_most_one_save_interval_and_the_run_finishes() {
     };
     let mut kills = 0;
     let mut resumes = 0;
-    while kills < 10 {
-        let resume = run.join("state/agent.pt").is_file();
+    let mut starts_over = 0;
+    while kills < 20 {
+        let resume = run.join("config.toml").is_file();
         let mut cmd = Command::new(env!("CARGO_BIN_EXE_trainer"));
         if resume {
             cmd.args(["--resume", run.to_str().unwrap()]);
         } else {
-            let _ = std::fs::remove_dir_all(&run);
             cmd.arg(cfg.to_str().unwrap());
         }
         let last_before = metric_iterations(&run).last().copied().unwrap_or(0);
-        // A fresh run gets past its first save before the kill, so that there is a state.
-        let first_save = if resume { 0 } else { STATE_SAVE_EVERY_ITERS };
-        let target = last_before + first_save + 3 + next() % 20;
+        let target = if resume {
+            last_before + 3 + next() % 20
+        } else {
+            1 + next() % 5
+        };
         let extra_ms = next() % 100;
         let mut child = cmd
             .stdout(Stdio::piped())
@@ -138,37 +145,47 @@ fn ten_hard_kills_lose_at_most_one_save_interval_and_the_run_finishes() {
             std::thread::sleep(Duration::from_millis(5));
         }
         std::thread::sleep(Duration::from_millis(extra_ms));
-        let finished = child.try_wait().unwrap().is_some();
-        if !finished {
-            child.kill().unwrap(); // SIGKILL
-            kills += 1;
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before kill {}",
+            kills + 1
+        );
+        if kills == 0 {
+            assert!(
+                !run.join("state/agent.pt").is_file(),
+                "the first kill is meant to land before the first state save"
+            );
         }
+        child.kill().unwrap(); // SIGKILL
+        kills += 1;
         let out = child.wait_with_output().unwrap();
         let stdout = String::from_utf8_lossy(&out.stdout);
         if resume {
             resumes += 1;
-            // "resuming run … at iteration k, …": k is at most one save interval back.
-            let k: u64 = stdout
-                .split("at iteration ")
-                .nth(1)
-                .and_then(|s| s.split(',').next())
-                .and_then(|s| s.trim().parse().ok())
-                .unwrap_or_else(|| panic!("no resume line in {stdout}"));
+            // "resuming run … at iteration k, …": k is at most one save interval back; or,
+            // with no state saved yet, the run starts over from its config.toml.
+            let k: u64 = if stdout.contains("starting it over from its config.toml") {
+                starts_over += 1;
+                0
+            } else {
+                stdout
+                    .split("at iteration ")
+                    .nth(1)
+                    .and_then(|s| s.split(',').next())
+                    .and_then(|s| s.trim().parse().ok())
+                    .unwrap_or_else(|| panic!("no resume line in {stdout}"))
+            };
             assert!(
                 last_before <= k + STATE_SAVE_EVERY_ITERS,
                 "resumed at {k}, but iteration {last_before} had been written"
             );
         }
         check_files(&run);
-        if finished {
-            // Too late to kill: the run is complete; start it again for the next kill.
-            assert!(out.status.success(), "{stdout}");
-            std::fs::remove_dir_all(&run).unwrap();
-        }
     }
-    // Every kill but the first is of a resumed run (unless a run finished before its kill).
-    assert!(resumes >= 8, "only {resumes} resumes in 10 kills");
-    // Now let it finish.
+    // Every kill but the first is of a resume, and the first resume started the run over.
+    assert_eq!(resumes, 19);
+    assert!(starts_over >= 1, "no resume started over");
+    // Now let it finish: the 20th resume.
     let out = Command::new(env!("CARGO_BIN_EXE_trainer"))
         .args(["--resume", run.to_str().unwrap()])
         .output()
@@ -188,6 +205,37 @@ fn ten_hard_kills_lose_at_most_one_save_interval_and_the_run_finishes() {
         .filter(|n| n.starts_with('.'))
         .collect();
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+    assert!(
+        !run.join("metrics.bad.jsonl").exists(),
+        "a kill tore a metrics line"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_run_stopped_before_its_first_save_resumes_by_starting_over() {
+    let Some((dir, cfg)) = config("first_save", 12) else {
+        return;
+    };
+    let run = dir.join("runs/smoke");
+    // Killed after its second metrics line: config.toml is there, no saved state.
+    let mut child = common::train_until_lines(&cfg, &run, 2);
+    child.kill().unwrap();
+    let _ = child.wait();
+    assert!(run.join("config.toml").is_file());
+    assert!(!run.join("state/agent.pt").exists());
+    let out = Command::new(env!("CARGO_BIN_EXE_trainer"))
+        .args(["--resume", run.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("no saved state yet"), "{stdout}");
+    assert_eq!(metric_iterations(&run), (1..=12).collect::<Vec<u64>>());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -8,9 +8,11 @@ use crate::config::RunConfig;
 use runspec::run_folder::RunFolder;
 
 /// Opens the run: a run.toml to start (its folder must not hold a run yet), or a run folder
-/// to resume (its config.toml and saved state). Returns the configuration, the folder and
-/// whether it is a resume. Only the rank that writes the folder (`root`) checks what it
-/// holds; the others read the configuration only.
+/// to resume (its config.toml and saved state). A run folder with no saved state yet (a run
+/// stopped before its first state save) starts over from its config.toml, saying so.
+/// Returns the configuration, the folder and whether it is a resume. Only the rank that
+/// writes the folder (`root`) checks that a new run's folder is free and says what it does;
+/// every rank reads the configuration and sees whether there is a saved state.
 pub(super) fn open_run(
     config_path: Option<&Path>,
     resume: Option<&Path>,
@@ -30,13 +32,16 @@ pub(super) fn open_run(
                     run.display()
                 )
             })?;
-            anyhow::ensure!(
-                !root || dir.agent_state().is_file(),
-                "{}: no saved state to resume from (no {})",
-                run.display(),
-                dir.agent_state().display()
-            );
-            Ok((cfg, dir, true))
+            let saved = dir.agent_state().is_file();
+            if !saved && root {
+                println!(
+                    "trainer: {}: no saved state yet (the run stopped before its first state \
+                     save, iteration {}); starting it over from its config.toml",
+                    run.display(),
+                    super::state::STATE_SAVE_EVERY_ITERS
+                );
+            }
+            Ok((cfg, dir, saved))
         }
         (Some(path), None) => {
             let cfg = RunConfig::load_with(path, overrides)?;

@@ -25,20 +25,83 @@ pub fn prepare_folder(cfg: &RunConfig, dir: &RunFolder, iteration: u64) -> Resul
         atomic_write::write(&dir.metrics(), b"")?;
     } else {
         remove_stale_temporaries(dir)?;
-        let text = std::fs::read_to_string(dir.metrics()).unwrap_or_default();
-        let kept: String = text
-            .lines()
-            .filter(|l| {
-                serde_json::from_str::<MetricsRow>(l).is_ok_and(|r| r.iteration <= iteration)
-            })
-            .map(|l| format!("{l}\n"))
-            .collect();
-        atomic_write::write(&dir.metrics(), kept.as_bytes())?;
+        cut_metrics_back(dir, iteration)?;
     }
     std::fs::OpenOptions::new()
         .append(true)
         .open(dir.metrics())
         .with_context(|| format!("opening {}", dir.metrics().display()))
+}
+
+/// metrics.jsonl cut back to the rows of the iterations up to `iteration` (the saved
+/// state's: the later ones are run again, bit for bit). A line that is not a metrics row (a
+/// torn last line of a killed write, a hand edit) is not dropped: it is appended to
+/// metrics.bad.jsonl, with a warning naming its line numbers. A missing metrics.jsonl starts
+/// empty, with a warning; one that cannot be read is an error.
+fn cut_metrics_back(dir: &RunFolder, iteration: u64) -> Result<()> {
+    let path = dir.metrics();
+    let bytes = match std::fs::read(&path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            eprintln!(
+                "trainer: warning: {} is missing; the metrics start again from this resume",
+                path.display()
+            );
+            Vec::new()
+        }
+        Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
+    };
+    let (kept, bad, bad_lines) = split_metrics(&bytes, iteration);
+    if !bad.is_empty() {
+        let aside = dir.metrics_bad();
+        let mut all = match std::fs::read(&aside) {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
+            Err(e) => return Err(e).with_context(|| format!("reading {}", aside.display())),
+        };
+        all.extend_from_slice(&bad);
+        atomic_write::write(&aside, &all)?;
+        eprintln!(
+            "trainer: warning: {}: line(s) {} are not metrics rows (a torn write, or edited); \
+             moved to {}",
+            path.display(),
+            bad_lines
+                .iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join(", "),
+            aside.display()
+        );
+    }
+    Ok(atomic_write::write(&path, &kept)?)
+}
+
+/// metrics.jsonl's bytes split into the rows of iterations up to `iteration` (kept), the
+/// lines that are not rows (set aside) and those lines' numbers (1-based). Blank lines and
+/// the rows of later iterations go.
+fn split_metrics(bytes: &[u8], iteration: u64) -> (Vec<u8>, Vec<u8>, Vec<usize>) {
+    let (mut kept, mut bad, mut bad_lines) = (Vec::new(), Vec::new(), Vec::new());
+    for (i, line) in bytes.split(|b| *b == b'\n').enumerate() {
+        if line.iter().all(u8::is_ascii_whitespace) {
+            continue;
+        }
+        let row = std::str::from_utf8(line)
+            .ok()
+            .and_then(|l| serde_json::from_str::<MetricsRow>(l).ok());
+        match row {
+            Some(r) if r.iteration <= iteration => {
+                kept.extend_from_slice(line);
+                kept.push(b'\n');
+            }
+            Some(_) => {}
+            None => {
+                bad.extend_from_slice(line);
+                bad.push(b'\n');
+                bad_lines.push(i + 1);
+            }
+        }
+    }
+    (kept, bad, bad_lines)
 }
 
 /// The metadata every checkpoint of the run carries.
@@ -129,5 +192,61 @@ pub fn trainer_state(extra: Option<Vec<u8>>, dir: &RunFolder) -> Result<TrainerS
                 .with_context(|| format!("reading {}", path.display()))?;
             serde_json::from_str(&text).with_context(|| path.display().to_string())
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(iteration: u64) -> String {
+        serde_json::to_string(&MetricsRow {
+            iteration,
+            samples: 100 * iteration,
+            ..MetricsRow::default()
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn a_resume_keeps_the_saved_iterations_and_sets_every_other_line_aside() {
+        let dir = std::env::temp_dir().join(format!("trainer-metrics-cut-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let run = RunFolder::new(&dir);
+        for d in [run.checkpoints(), run.state()] {
+            std::fs::create_dir_all(d).unwrap();
+        }
+        // Rows of iterations 1-4, a hand-edited line 3, bytes that are not UTF-8 on line 5
+        // and a torn last line (a write cut short); the state was saved at iteration 2.
+        let torn = &row(5)[..20];
+        let text = format!(
+            "{}\n{}\nedited by hand\n{}\n\u{1}\n{}\n{torn}",
+            row(1),
+            row(2),
+            row(3),
+            row(4)
+        );
+        let mut bytes = text.into_bytes();
+        let at = bytes.iter().position(|b| *b == 1).unwrap();
+        bytes[at] = 0xff;
+        std::fs::write(run.metrics(), &bytes).unwrap();
+        let cfg = RunConfig::default();
+        drop(prepare_folder(&cfg, &run, 2).unwrap());
+        assert_eq!(
+            std::fs::read_to_string(run.metrics()).unwrap(),
+            format!("{}\n{}\n", row(1), row(2))
+        );
+        let mut aside = b"edited by hand\n\xff\n".to_vec();
+        aside.extend_from_slice(format!("{torn}\n").as_bytes());
+        assert_eq!(std::fs::read(run.metrics_bad()).unwrap(), aside);
+        // A second resume appends to what was set aside before; nothing is lost.
+        std::fs::write(run.metrics(), format!("{}\nagain\n", row(1))).unwrap();
+        drop(prepare_folder(&cfg, &run, 2).unwrap());
+        aside.extend_from_slice(b"again\n");
+        assert_eq!(std::fs::read(run.metrics_bad()).unwrap(), aside);
+        assert_eq!(split_metrics(b"\n  \n", 9), (vec![], vec![], vec![]));
+        let (_, _, lines) = split_metrics(&bytes, 2);
+        assert_eq!(lines, [3, 5, 7]);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

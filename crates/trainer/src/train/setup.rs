@@ -37,6 +37,14 @@ impl<'c> Trainer<'c> {
         spec.episode.time_limit_secs = cfg.train.episode_secs;
         let model = Arc::new(spec.build_model()?);
         let test_model = evaluate::test_model(&model, cfg.train.test_episode_secs)?;
+        // A new run's folder and config.toml come first, before the agent and the
+        // environments: a run stopped any time after this line can be resumed (`--resume`
+        // starts it over when no state was saved yet).
+        let mut metrics = if comm.is_root() && !resuming {
+            Some(prepare_folder(&cfg, &dir, 0)?)
+        } else {
+            None
+        };
         let threads = set_threads(cfg.train.threads, comm.local_ranks());
         let seed = cfg.train.seed;
         anyhow::ensure!(
@@ -62,11 +70,9 @@ impl<'c> Trainer<'c> {
             model.act_dim(),
         )
         .with_first_env(first_env);
-        let metrics = if comm.is_root() {
-            Some(prepare_folder(&cfg, &dir, state.iteration)?)
-        } else {
-            None
-        };
+        if comm.is_root() && resuming {
+            metrics = Some(prepare_folder(&cfg, &dir, state.iteration)?);
+        }
         let meta = checkpoint_meta(&cfg, &stored, &model);
         let resumed = state.iteration > 0;
         if comm.is_root() {
