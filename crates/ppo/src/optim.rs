@@ -95,27 +95,28 @@ impl Optim {
 
     /// Scales the gradients down to global norm `max_norm` (0: no clipping); returns the norm
     /// before clipping.
-    pub fn clip_grad_norm(&mut self, max_norm: f64) -> f64 {
+    pub fn clip_grad_norm(&mut self, max_norm: f64) -> Result<f64, tch::TchError> {
         let mut total = 0.0;
         for p in &self.params {
             let g = p.grad();
             if g.defined() {
-                total += f64::try_from(g.square().sum(tch::Kind::Double)).unwrap_or(0.0);
+                total += f64::try_from(g.square().sum(tch::Kind::Double))?;
             }
         }
         let norm = total.sqrt();
         if max_norm > 0.0 && norm > max_norm {
             let s = max_norm / (norm + 1e-6);
-            tch::no_grad(|| {
+            tch::no_grad(|| -> Result<(), tch::TchError> {
                 for p in &self.params {
                     let mut g = p.grad();
                     if g.defined() {
-                        let _ = g.g_mul_scalar_(s);
+                        let _scaled = g.f_mul_scalar_(s)?;
                     }
                 }
-            });
+                Ok(())
+            })?;
         }
-        norm
+        Ok(norm)
     }
 
     /// One step with learning rate `lr`.
@@ -177,5 +178,32 @@ impl Optim {
         }
         self.steps = steps;
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_gradient_norm_of_an_infinite_gradient_is_infinite() {
+        // d/dw sqrt(w) at w = 0 is +inf while the loss, sqrt(0), is 0: a finite loss with an
+        // infinite gradient. The norm says so (the update stops on it), and a finite
+        // gradient gives its own norm: d/dw (3 w) = 3 on two weights, norm √18.
+        let w = Tensor::zeros([2], (tch::Kind::Float, tch::Device::Cpu)).set_requires_grad(true);
+        let mut opt = Optim::new(
+            OptimizerKind::Adam,
+            vec![(w.shallow_clone(), true)],
+            0.9,
+            0.0,
+        );
+        let loss = w.sqrt().sum(tch::Kind::Float);
+        assert_eq!(f64::try_from(&loss).unwrap(), 0.0);
+        loss.backward();
+        assert_eq!(opt.clip_grad_norm(1.0).unwrap(), f64::INFINITY);
+        opt.zero_grad();
+        (&w * 3.0).sum(tch::Kind::Float).backward();
+        let norm = opt.clip_grad_norm(0.0).unwrap();
+        assert!((norm - 18f64.sqrt()).abs() < 1e-6, "{norm}");
     }
 }

@@ -190,6 +190,7 @@ impl Rollout {
         let mut trunc_vals: Vec<f32> = Vec::new();
         for t in 0..self.steps {
             let base = t * n;
+            self.check_finite("observation", env.obs(), d, t)?;
             self.obs[base * d..(base + n) * d].copy_from_slice(env.obs());
             let t0 = std::time::Instant::now();
             agent.act(
@@ -222,6 +223,16 @@ impl Rollout {
             trunc_obs.clear();
             for i in 0..n {
                 let k = base + i;
+                if self.end_now[i] != StepEnd::Discard && !self.rew_now[i].is_finite() {
+                    return Err(crate::Error::NonFinite {
+                        what: format!(
+                            "the reward of environment {} ({})",
+                            self.first_env + i,
+                            self.rew_now[i]
+                        ),
+                        at: format!("rollout step {}", t + 1),
+                    });
+                }
                 self.rewards[k] = self.rew_now[i];
                 self.ends[k] = self.end_now[i];
                 self.final_values[k] = 0.0;
@@ -242,6 +253,7 @@ impl Rollout {
                 }
             }
             if !trunc_rows.is_empty() {
+                self.check_finite("final observation", &trunc_obs, d, t)?;
                 trunc_vals.resize(trunc_rows.len(), 0.0);
                 let t0 = std::time::Instant::now();
                 agent.values(&trunc_obs, trunc_rows.len(), &mut trunc_vals);
@@ -255,6 +267,25 @@ impl Rollout {
         agent.values(env.obs(), n, &mut self.last_values);
         self.inference_secs += t0.elapsed().as_secs_f64();
         Ok(())
+    }
+
+    /// An error naming the first entry of `rows` (observations `d` wide, one environment
+    /// after another) that is NaN or infinite, at rollout step `t`. The environment ends an
+    /// episode whose state is not finite as discarded, and resets it, before its observation
+    /// gets here: one that does get here is a bug, and training must not learn from it.
+    fn check_finite(&self, what: &str, rows: &[f32], d: usize, t: usize) -> crate::Result<()> {
+        match rows.iter().position(|x| !x.is_finite()) {
+            None => Ok(()),
+            Some(k) => Err(crate::Error::NonFinite {
+                what: format!(
+                    "{what} {} of environment {} ({})",
+                    k % d.max(1),
+                    self.first_env + k / d.max(1),
+                    rows[k]
+                ),
+                at: format!("rollout step {}", t + 1),
+            }),
+        }
     }
 
     /// GAE over the rollout and the PPO batch of its valid samples (those of discarded

@@ -165,11 +165,13 @@ fn learns_the_toy_task_to_its_known_return() {
         let batch = rollout.to_batch(cfg.gamma, cfg.lambda);
         agent.norm.update(&batch.obs, batch.len());
         let mut shuffle_rng = Pcg64Mcg::seed_from_u64(3);
-        agent.update(
-            &batch,
-            |n| ppo::rollout::permutation(n, &mut shuffle_rng),
-            &Single,
-        );
+        agent
+            .update(
+                &batch,
+                |n| ppo::rollout::permutation(n, &mut shuffle_rng),
+                &Single,
+            )
+            .unwrap();
         agent.refresh_norm();
     }
     let after = test_reward(&agent);
@@ -238,7 +240,9 @@ fn saved_state_resumes_exactly() {
         let batch = rollout.to_batch(0.95, 0.95);
         agent.norm.update(&batch.obs, batch.len());
         let mut srng = Pcg64Mcg::seed_from_u64(9);
-        let s = agent.update(&batch, |n| ppo::rollout::permutation(n, &mut srng), &Single);
+        let s = agent
+            .update(&batch, |n| ppo::rollout::permutation(n, &mut srng), &Single)
+            .unwrap();
         agent.refresh_norm();
         s
     };
@@ -398,7 +402,9 @@ fn the_schedules_are_linear_and_the_decay_holds_the_kl_rule() {
         agent.act(&obs, 32, &mut m0, &mut v0);
         agent.set_actor_lr_factor(factor);
         let mut rng = Pcg64Mcg::seed_from_u64(3);
-        let stats = agent.update(&batch, |n| ppo::rollout::permutation(n, &mut rng), &Single);
+        let stats = agent
+            .update(&batch, |n| ppo::rollout::permutation(n, &mut rng), &Single)
+            .unwrap();
         let (mut m1, mut v1) = (vec![0.0; 32], vec![0.0; 32]);
         agent.act(&obs, 32, &mut m1, &mut v1);
         (
@@ -420,4 +426,103 @@ fn the_schedules_are_linear_and_the_decay_holds_the_kl_rule() {
         !same_means && kl != 0.0 && used == 1e-3,
         "{same_means} {kl} {used}"
     );
+}
+
+/// The toy task with one observation or reward of one environment made NaN after `at`
+/// steps, the step reported as `end` (a bug of an environment that does not discard).
+struct Poisoned {
+    toy: Toy,
+    steps: usize,
+    at: usize,
+    obs: bool,
+    end: StepEnd,
+}
+
+impl Env for Poisoned {
+    fn num_envs(&self) -> usize {
+        self.toy.num_envs()
+    }
+    fn obs_dim(&self) -> usize {
+        2
+    }
+    fn act_dim(&self) -> usize {
+        1
+    }
+    fn obs(&self) -> &[f32] {
+        self.toy.obs()
+    }
+    fn step(&mut self, actions: &[f32], rewards: &mut [f32], ends: &mut [StepEnd]) {
+        self.toy.step(actions, rewards, ends);
+        self.steps += 1;
+        if self.steps == self.at {
+            ends[3] = self.end;
+            if self.obs {
+                self.toy.obs[2 * 3] = f32::NAN;
+            } else {
+                rewards[3] = f32::INFINITY;
+            }
+            if self.end == StepEnd::Discard {
+                self.toy.reset(3);
+            }
+        }
+    }
+    fn final_obs(&self) -> &[f32] {
+        self.toy.final_obs()
+    }
+}
+
+#[test]
+fn a_nan_observation_reward_or_loss_stops_the_update_and_names_itself() {
+    tch::manual_seed(0);
+    let cfg = toy_cfg();
+    let agent = Agent::new(cfg.clone(), toy_spaces()).unwrap();
+    let collect = |obs: bool, end: StepEnd| {
+        let mut env = Poisoned {
+            toy: Toy::new(8, 1),
+            steps: 0,
+            at: 5,
+            obs,
+            end,
+        };
+        let mut rollout = Rollout::new(cfg.steps_per_env, 8, 2, 1);
+        rollout.collect(&agent, &mut env, 1.0, 2).map(|_| rollout)
+    };
+    // An observation that goes NaN while its episode continues: named, with its step.
+    let err = collect(true, StepEnd::Continue).err().unwrap().to_string();
+    assert!(
+        err.contains("observation 0 of environment 3 (NaN) is not finite (rollout step 6)"),
+        "{err}"
+    );
+    // An infinite reward of a step that is not discarded.
+    let err = collect(false, StepEnd::Continue).err().unwrap().to_string();
+    assert!(
+        err.contains("the reward of environment 3 (inf) is not finite (rollout step 5)"),
+        "{err}"
+    );
+    // A discarded step (an exploded episode, reset) is left to the environment's own
+    // bookkeeping: nothing to stop.
+    assert!(collect(true, StepEnd::Discard).is_ok());
+    assert!(collect(false, StepEnd::Discard).is_ok());
+    // Losses: a NaN value target makes the critic loss NaN, a NaN old log-probability the
+    // actor's; each stops the update in its first minibatch.
+    let good = collect(true, StepEnd::Discard)
+        .unwrap()
+        .to_batch(cfg.gamma, cfg.lambda);
+    for (field, what) in [("returns", "the critic loss"), ("logp", "the actor loss")] {
+        let mut batch = good.clone();
+        match field {
+            "returns" => batch.returns[7] = f32::NAN,
+            _ => batch.logp[7] = f32::NAN,
+        }
+        let mut agent = Agent::new(cfg.clone(), toy_spaces()).unwrap();
+        let mut rng = Pcg64Mcg::seed_from_u64(3);
+        let err = agent
+            .update(&batch, |n| ppo::rollout::permutation(n, &mut rng), &Single)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains(&format!("{what} (NaN) is not finite (pass 1, minibatch 1)")),
+            "{field}: {err}"
+        );
+    }
 }

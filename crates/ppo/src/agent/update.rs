@@ -15,6 +15,7 @@ use tch::{Device, Kind, Tensor};
 
 use super::{Agent, Batch, UpdateStats, bound_penalty, clipped_surrogate};
 use crate::collective::Collective;
+use crate::error::{Error, Result};
 
 /// Added to the advantages' std before dividing by it.
 const ADV_STD_EPS: f32 = 1e-5;
@@ -51,6 +52,18 @@ struct LossSums {
     critic: f64,
     bound: f64,
     steps: usize,
+}
+
+/// `value`, or an error naming `what` when it is NaN or infinite.
+fn finite(what: &str, value: f64) -> Result<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(Error::NonFinite {
+            what: format!("{what} ({value})"),
+            at: String::new(),
+        })
+    }
 }
 
 /// Advantages standardised over the explored samples of all ranks (`explored` holds 1 or
@@ -102,7 +115,7 @@ impl Agent {
         batch: &Batch,
         mut shuffle: impl FnMut(usize) -> Vec<usize>,
         comm: &dyn Collective,
-    ) -> UpdateStats {
+    ) -> Result<UpdateStats> {
         let mut stats = UpdateStats {
             actor_lr: self.actor_lr * self.actor_lr_factor,
             ..UpdateStats::default()
@@ -110,24 +123,26 @@ impl Agent {
         let samples = self.samples(batch, comm);
         let total = samples.total;
         if total == 0 {
-            return stats;
+            return Ok(stats);
         }
         let mb = self.cfg.minibatch.min(total);
         let mut sums = LossSums::default();
         let mut dropped = 0usize;
-        for _ in 0..self.cfg.passes {
+        for pass in 0..self.cfg.passes {
             let perm = shuffle(total);
-            for chunk in perm.chunks(mb) {
+            for (k, chunk) in perm.chunks(mb).enumerate() {
                 if (chunk.len() as f64) < self.cfg.min_minibatch_fraction * mb as f64
                     && sums.steps > 0
                 {
                     dropped += chunk.len();
                     continue;
                 }
-                self.minibatch_step(&samples, chunk, &mut sums, comm);
+                self.minibatch_step(&samples, chunk, &mut sums, comm)
+                    .map_err(|e| e.at(&format!("pass {}, minibatch {}", pass + 1, k + 1)))?;
             }
         }
-        let (kl, clip_fraction) = self.kl_and_clip_fraction(&samples, comm);
+        self.check_weights_finite()?;
+        let (kl, clip_fraction) = self.kl_and_clip_fraction(&samples, comm)?;
         let steps = sums.steps.max(1) as f64;
         let mut losses = [sums.actor, sums.critic, sums.bound];
         comm.sum_f64(&mut losses);
@@ -139,7 +154,21 @@ impl Agent {
         stats.steps = sums.steps;
         stats.dropped_samples = dropped;
         self.adapt_actor_lr(kl);
-        stats
+        Ok(stats)
+    }
+
+    /// An error unless every weight of both networks is finite (after an update).
+    fn check_weights_finite(&self) -> Result<()> {
+        for (name, t) in self.vs.variables() {
+            let sum = f64::try_from(t.abs().sum(Kind::Double))?;
+            if !sum.is_finite() {
+                return Err(Error::NonFinite {
+                    what: format!("the weights {name}"),
+                    at: "after the update".into(),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The batch as tensors, advantages standardised and value targets normalised, with
@@ -191,7 +220,7 @@ impl Agent {
         chunk: &[usize],
         sums: &mut LossSums,
         comm: &dyn Collective,
-    ) {
+    ) -> Result<()> {
         let local: Vec<i64> = chunk
             .iter()
             .filter(|&&g| g >= s.offset && g < s.offset + s.n)
@@ -209,10 +238,14 @@ impl Agent {
         // Critic.
         let v = self.critic.forward(&x).flatten(0, -1);
         let critic_loss = (v - dev(&s.targets)).square().sum(Kind::Float) * (0.5 / rows);
+        let critic_value = finite("the critic loss", f64::try_from(&critic_loss)?)?;
         self.critic_opt.zero_grad();
         critic_loss.backward();
         self.critic_opt.all_reduce_grads(comm);
-        self.critic_opt.clip_grad_norm(self.cfg.grad_clip_norm);
+        finite(
+            "the critic's gradient norm",
+            self.critic_opt.clip_grad_norm(self.cfg.grad_clip_norm)?,
+        )?;
         self.critic_opt.step(self.cfg.critic_lr);
         // Actor.
         let mean = self.actor.forward(&x);
@@ -223,22 +256,28 @@ impl Agent {
         let actor_loss = -(surr * &w).sum(Kind::Float) / wsum;
         let bound = bound_penalty(&mean, &s.bound_low, &s.bound_high).sum(Kind::Float) / rows;
         let loss = &actor_loss + &bound * self.cfg.action_bound_weight;
+        let actor_value = finite("the actor loss", f64::try_from(&actor_loss)?)?;
+        let bound_value = finite("the action-bound loss", f64::try_from(&bound)?)?;
         self.actor_opt.zero_grad();
         loss.backward();
         self.actor_opt.all_reduce_grads(comm);
-        self.actor_opt.clip_grad_norm(self.cfg.grad_clip_norm);
+        finite(
+            "the actor's gradient norm",
+            self.actor_opt.clip_grad_norm(self.cfg.grad_clip_norm)?,
+        )?;
         self.actor_opt.step(self.actor_lr * self.actor_lr_factor);
-        sums.actor += f64::try_from(&actor_loss).unwrap_or(0.0);
-        sums.critic += f64::try_from(&critic_loss).unwrap_or(0.0);
-        sums.bound += f64::try_from(&bound).unwrap_or(0.0);
+        sums.actor += actor_value;
+        sums.critic += critic_value;
+        sums.bound += bound_value;
         sums.steps += 1;
+        Ok(())
     }
 
     /// The approximate KL (old log-probability minus new, averaged) and the fraction of
     /// ratios outside the clip range, over the explored samples of all ranks under the new
     /// policy.
-    fn kl_and_clip_fraction(&self, s: &Samples, comm: &dyn Collective) -> (f64, f64) {
-        let mut sums = tch::no_grad(|| {
+    fn kl_and_clip_fraction(&self, s: &Samples, comm: &dyn Collective) -> Result<(f64, f64)> {
+        let mut sums = tch::no_grad(|| -> Result<[f64; 3]> {
             let x = (s.obs.to_device(self.device) - &self.obs_mean) / &self.obs_std;
             let mean = self.actor.forward(&x);
             let logp = self
@@ -246,14 +285,15 @@ impl Agent {
                 .to_device(Device::Cpu);
             let diff = &s.logp - &logp;
             let w = &s.explored;
-            let sum = |t: Tensor| f64::try_from(t.sum(Kind::Double)).unwrap_or(0.0);
+            let sum = |t: Tensor| f64::try_from(t.sum(Kind::Double));
             let ratio = (-&diff).exp();
             let clipped = (ratio - 1.0).abs().gt(self.cfg.clip).to_kind(Kind::Float);
-            [sum(&diff * w), sum(clipped * w), sum(w.shallow_clone())]
-        });
+            Ok([sum(&diff * w)?, sum(clipped * w)?, sum(w.shallow_clone())?])
+        })?;
         comm.sum_f64(&mut sums);
         let wsum = sums[2].max(1.0);
-        (sums[0] / wsum, sums[1] / wsum)
+        let kl = finite("the approximate KL", sums[0] / wsum)?;
+        Ok((kl, sums[1] / wsum))
     }
 
     /// The KL rule (with `kl_target` > 0): the actor rate is divided by `kl_lr_factor` after
@@ -277,6 +317,37 @@ impl Agent {
 mod tests {
     use super::standardised_advantages;
     use crate::collective::Single;
+
+    #[test]
+    fn a_weight_gone_to_nan_is_named() {
+        let cfg = crate::PpoConfig {
+            actor_hidden: Some(vec![4]),
+            critic_hidden: Some(vec![4]),
+            ..crate::PpoConfig::default()
+        }
+        .resolve()
+        .unwrap();
+        let spaces = crate::Spaces {
+            obs_dim: 2,
+            act_dim: 1,
+            fixed_obs: vec![],
+            action_offset: vec![0.0],
+            action_scale: vec![1.0],
+            bound_low: vec![-1.0],
+            bound_high: vec![1.0],
+        };
+        let agent = crate::Agent::new(cfg, spaces).unwrap();
+        assert!(agent.check_weights_finite().is_ok());
+        let (name, t) = agent.vs.variables().into_iter().next().unwrap();
+        tch::no_grad(|| {
+            let _ = t.shallow_clone().view(-1).get(0).fill_(f64::NAN);
+        });
+        let err = agent.check_weights_finite().unwrap_err().to_string();
+        assert!(
+            err.contains(&format!("the weights {name}")) && err.contains("not finite"),
+            "{err}"
+        );
+    }
 
     #[test]
     fn advantages_are_standardised_over_explored_samples_only() {

@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use anyhow::Result;
+use anyhow::{Context as _, Result};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
@@ -114,11 +114,20 @@ impl Trainer<'_> {
         let mut rng = Pcg64Mcg::seed_from_u64(iter_seed(self.seed, iteration, 5));
         self.agent
             .set_actor_lr_factor(ppo_cfg.actor_lr_factor(samples));
-        let update = self.agent.update(
-            &batch,
-            |n| ppo::rollout::permutation(n, &mut rng),
-            self.comm,
-        );
+        let update = self
+            .agent
+            .update(
+                &batch,
+                |n| ppo::rollout::permutation(n, &mut rng),
+                self.comm,
+            )
+            .with_context(|| {
+                format!(
+                    "the PPO update of iteration {iteration}: training stops; the last \
+                     checkpoint and saved state are from before it (continue with --resume \
+                     after fixing the cause)"
+                )
+            })?;
         self.agent
             .norm
             .update_all(&batch.obs, batch.len(), self.comm);
