@@ -14,6 +14,6 @@ case "${1:-}" in
 esac
 trainer=${TRAINER:-target/debug/trainer}
 if [ -z "${TRAINER:-}" ] && [ ! -x "$trainer" ]; then
-  cargo build --locked --workspace --features trainer/mpi --bin trainer
+  cargo build --locked --workspace --features trainer/mpi,trainer/test-hooks --bin trainer
 fi
 exec python3 scripts/check_docs.py "$trainer"

@@ -9,9 +9,10 @@
 #      present)
 #   5. scripts/setup-bvhio.sh: bvhio (PyPI) in .venv, the independent BVH reader that checks
 #      `trainer export` (no-op when present)
-#   6. cargo test --workspace --features trainer/mpi --locked --no-fail-fast (every test
-#      binary runs even after one fails), then one summary line "N passed, N failed,
-#      N skipped", the reason for each skip and the name of each failed test
+#   6. cargo test --workspace --features trainer/mpi,trainer/test-hooks --locked --no-fail-fast
+#      (test-hooks: the trainer's fault and batch-dump hooks, which release builds lack;
+#      --no-fail-fast: every test binary runs even after one fails), then one summary line
+#      "N passed, N failed, N skipped", the reason for each skip and each failed test's name
 # Tests that need the shared data set (beside this checkout) print "SKIP <test>: <why>" and pass
 # when it is absent; the summary counts them (a test that skips only a part counts too).
 # Extra arguments go to cargo test (e.g. `scripts/test.sh -p motion`).
@@ -24,7 +25,7 @@ scripts/setup-mpi.sh
 scripts/setup-bvhio.sh
 # wgpu's Vulkan probe complains on stderr without it (harmless).
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}
-if [ "$#" -eq 0 ]; then set -- --workspace --features trainer/mpi; fi
+if [ "$#" -eq 0 ]; then set -- --workspace --features trainer/mpi,trainer/test-hooks; fi
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
 status=0

@@ -65,6 +65,10 @@ pub struct SimEnvs {
     model: Arc<EnvModel>,
     phys: Vec<f32>,
     stats: StepStats,
+    /// The observations to hand out instead of the environments' own until the next step:
+    /// the `nan_obs` fault of the test hooks (feature `test-hooks`).
+    #[cfg(feature = "test-hooks")]
+    pub poisoned_obs: Option<Vec<f32>>,
 }
 
 impl SimEnvs {
@@ -80,6 +84,8 @@ impl SimEnvs {
             phys: vec![0.0; num_envs * model.act_dim()],
             venv,
             model,
+            #[cfg(feature = "test-hooks")]
+            poisoned_obs: None,
             stats: StepStats::default(),
         })
     }
@@ -134,9 +140,17 @@ impl ppo::Env for SimEnvs {
         self.venv.act_dim()
     }
     fn obs(&self) -> &[f32] {
+        #[cfg(feature = "test-hooks")]
+        if let Some(o) = &self.poisoned_obs {
+            return o;
+        }
         self.venv.obs()
     }
     fn step(&mut self, actions: &[f32], rewards: &mut [f32], ends: &mut [StepEnd]) {
+        #[cfg(feature = "test-hooks")]
+        {
+            self.poisoned_obs = None;
+        }
         let d = self.model.act_dim();
         for (p, a) in self.phys.chunks_mut(d).zip(actions.chunks(d)) {
             self.model.action_space.denormalize(a, p);

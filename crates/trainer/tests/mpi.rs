@@ -1,7 +1,7 @@
 //! Training over MPI (issue 14), with `mpirun -n 2` on this machine (oversubscribed on 2
 //! cores; as root, through OpenMPI's two ALLOW_RUN_AS_ROOT variables). Built only with the
-//! trainer's `mpi` feature (scripts/test.sh turns it on); every test needs `mpirun` on the
-//! PATH (scripts/setup-mpi.sh installs OpenMPI).
+//! trainer's `mpi` and `test-hooks` features (scripts/test.sh turns both on); every test
+//! needs `mpirun` on the PATH (scripts/setup-mpi.sh installs OpenMPI).
 //!
 //! - Equivalence: 2 ranks of 8 environments and 1 process of 16 learn from the same first
 //!   batch, byte for byte, and have the same weights after 10 iterations up to floating-point
@@ -11,7 +11,7 @@
 //! - Faults: a rank that errs, panics or is killed ends the whole job within seconds with a
 //!   message naming the rank; a drifted rank is caught by the checksum; ranks with different
 //!   configurations, or one whose run.toml does not exist, refuse to start.
-#![cfg(feature = "mpi")]
+#![cfg(all(feature = "mpi", feature = "test-hooks"))]
 #![allow(
     clippy::unwrap_used,
     reason = "test code: a failed unwrap is a failed test"

@@ -458,6 +458,47 @@ fn eval_refuses_zero_episodes() {
     assert!(!ok && err.contains("--episodes 0"), "{out}{err}");
 }
 
+#[cfg(feature = "test-hooks")]
+#[test]
+fn a_nan_observation_stops_training_and_the_resume_goes_on_from_the_last_good_save() {
+    let Some((dir, cfg)) = smoke("nan_obs", 32 * 31) else {
+        return;
+    };
+    let run = dir.join("runs/smoke");
+    // The learner is handed a NaN observation at iteration 15 (the test hook `nan_obs`):
+    // an error naming it and the iteration, a non-zero exit, and nothing of it saved.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_trainer"))
+        .arg(&cfg)
+        .env("DEEPMIMIC_TEST_FAULT", "nan_obs:0:15")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("the rollout of iteration 15")
+            && err.contains("observation 0 of environment 0 (NaN) is not finite"),
+        "{err}"
+    );
+    assert_eq!(
+        metrics(&run).len(),
+        14,
+        "the metrics stop before iteration 15"
+    );
+    // The last checkpoint is the last good one: whole, finite, of iteration 14 or before.
+    let ck = policy::Checkpoint::load(&run.join("checkpoints/latest.safetensors")).unwrap();
+    assert!(ck.iteration <= 14, "{}", ck.iteration);
+    let mut act = vec![0.0; ck.act_dim()];
+    let mut p = policy::Policy::new(ck);
+    p.act(&vec![0.0; p.obs_dim()], &mut act);
+    assert!(act.iter().all(|a| a.is_finite()), "{act:?}");
+    // Without the fault the resume finishes the run from the last state save (iteration 10).
+    let (ok, out, err) = trainer(&["--resume", run.to_str().unwrap()]);
+    assert!(ok, "{out}{err}");
+    assert!(out.contains("at iteration 10"), "{out}");
+    assert_eq!(metrics(&run).len(), 30);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// The study's rows as shipped under data/study (docs/STUDY.md).
 const STUDY_ROWS: [&str; 6] = [
     "walk",

@@ -98,12 +98,22 @@ impl Trainer<'_> {
         let rate = ppo_cfg.exploration_rate(samples);
         let iteration = self.state.iteration;
         let phys0 = self.envs.venv.counters().physics_nanos;
-        self.rollout.collect(
-            &self.agent,
-            &mut self.envs,
-            rate,
-            iter_seed(self.seed, iteration, 2),
-        )?;
+        test_hooks::poison_observations(self.comm, iteration + 1, &mut self.envs);
+        self.rollout
+            .collect(
+                &self.agent,
+                &mut self.envs,
+                rate,
+                iter_seed(self.seed, iteration, 2),
+            )
+            .with_context(|| {
+                format!(
+                    "the rollout of iteration {}: training stops; the last checkpoint and \
+                     saved state are from before it (continue with --resume after fixing the \
+                     cause)",
+                    iteration + 1
+                )
+            })?;
         let physics_cpu_secs = 1e-9 * (self.envs.venv.counters().physics_nanos - phys0) as f64;
         let rollout_secs = started.elapsed().as_secs_f64();
         let batch = self.rollout.to_batch(ppo_cfg.gamma, ppo_cfg.lambda);
