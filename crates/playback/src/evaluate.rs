@@ -8,6 +8,7 @@
 use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
+use sim::vec_env::in_pool;
 use sim::{Done, EnvModel, ImitationEnv};
 
 use crate::error::{Error, Result};
@@ -85,7 +86,7 @@ pub fn test_model(model: &EnvModel, secs: f64) -> sim::Result<Arc<EnvModel>> {
 pub type ActFn<'a> = dyn FnMut(&[f32], usize, &mut [f32]) + 'a;
 
 /// Runs `episodes` deterministic episodes; `act(obs, rows, actions)` writes physical actions
-/// for `rows` observations. Episodes run side by side in rayon threads in batches. An
+/// for `rows` observations. Episodes run side by side in rayon's global pool. An
 /// environment that cannot be built, or a clip the character cannot play, is an error: every
 /// episode asked for is run or none is.
 pub fn evaluate(
@@ -94,13 +95,15 @@ pub fn evaluate(
     seed: u64,
     act: &mut ActFn<'_>,
 ) -> Result<EvalReport> {
-    evaluate_part(model, 0..episodes, seed, act)?.report(model)
+    evaluate_part(None, model, 0..episodes, seed, act)?.report(model)
 }
 
 /// The episodes `range` of a test of `seed` (episode `i` starts from the stream
 /// `env_seed(seed, i)` whichever part runs it), as sums that add up over parts: several
-/// ranks each run a part, sum them ([`EvalSums::to_vec`]) and report the whole test.
+/// ranks each run a part, sum them ([`EvalSums::to_vec`]) and report the whole test. The
+/// episodes step side by side in `pool` (`None`: rayon's global pool); `act` runs here.
 pub fn evaluate_part(
+    pool: Option<&rayon::ThreadPool>,
     model: &Arc<EnvModel>,
     range: std::ops::Range<usize>,
     seed: u64,
@@ -117,9 +120,11 @@ pub fn evaluate_part(
         .collect::<Result<Vec<ImitationEnv>>>()?;
     let n = envs.len();
     let mut obs = vec![0.0f32; n * d];
-    envs.par_iter_mut()
-        .zip(obs.par_chunks_mut(d))
-        .for_each(|(e, o)| e.reset(o));
+    in_pool(pool, || {
+        envs.par_iter_mut()
+            .zip(obs.par_chunks_mut(d))
+            .for_each(|(e, o)| e.reset(o));
+    });
     let steps_max = (model.episode.time_limit_secs * model.sim.control_hz)
         .round()
         .max(1.0);
@@ -141,13 +146,14 @@ pub fn evaluate_part(
     let mut peak_root_m = vec![f32::NEG_INFINITY; n];
     while active.iter().any(|x| *x) {
         act(&obs, n, &mut actions);
-        let infos: Vec<Option<sim::StepInfo>> = envs
-            .par_iter_mut()
-            .zip(obs.par_chunks_mut(d))
-            .zip(actions.par_chunks(a))
-            .zip(active.par_iter())
-            .map(|(((e, o), act), on)| if *on { Some(e.step(act, o)) } else { None })
-            .collect();
+        let infos: Vec<Option<sim::StepInfo>> = in_pool(pool, || {
+            envs.par_iter_mut()
+                .zip(obs.par_chunks_mut(d))
+                .zip(actions.par_chunks(a))
+                .zip(active.par_iter())
+                .map(|(((e, o), act), on)| if *on { Some(e.step(act, o)) } else { None })
+                .collect()
+        });
         for (i, info) in infos.into_iter().enumerate() {
             let Some(info) = info else { continue };
             ret[i] += f64::from(info.reward.total);
@@ -455,7 +461,7 @@ mod tests {
                 out[r * a..(r + 1) * a].copy_from_slice(action);
             }
         };
-        let sums = evaluate_part(model, 0..4, 7, &mut act).unwrap();
+        let sums = evaluate_part(None, model, 0..4, 7, &mut act).unwrap();
         (sums, sums.report(model).unwrap())
     }
 

@@ -5,6 +5,10 @@
 //! `first + i` is seeded by its index in the run, so the ranks' slices together are the
 //! environments one process would hold.
 //!
+//! The environments step in the rayon pool the `VecEnv` is given
+//! ([`VecEnv::new_slice_in`]; the trainer's is the run's own, of `[train] threads`), or
+//! else in rayon's global pool.
+//!
 //! An environment whose episode ends is reset within the same step: `obs` then holds the new
 //! episode's first observation and `final_obs` the observation the episode ended on (needed
 //! to bootstrap the value after a time limit).
@@ -33,6 +37,17 @@ pub struct VecEnv {
     obs: Vec<f32>,
     final_obs: Vec<f32>,
     infos: Vec<StepInfo>,
+    /// The pool the environments step in; `None`: rayon's global pool.
+    pool: Option<Arc<rayon::ThreadPool>>,
+}
+
+/// Runs `f` in `pool` (its parallel iterators then use the pool's threads), or here, with
+/// rayon's global pool, without one.
+pub fn in_pool<R: Send>(pool: Option<&rayon::ThreadPool>, f: impl FnOnce() -> R + Send) -> R {
+    match pool {
+        Some(p) => p.install(f),
+        None => f(),
+    }
 }
 
 impl VecEnv {
@@ -44,6 +59,17 @@ impl VecEnv {
     /// Environments `first..first + num_envs` of a run of `model` seeded from `seed`
     /// (environment `first + i` gets `env_seed(seed, first + i)`), each reset once.
     pub fn new_slice(
+        model: Arc<EnvModel>,
+        first: usize,
+        num_envs: usize,
+        seed: u64,
+    ) -> Result<Self> {
+        Self::new_slice_in(None, model, first, num_envs, seed)
+    }
+
+    /// [`VecEnv::new_slice`] stepping (and resetting) in `pool` (`None`: rayon's global pool).
+    pub fn new_slice_in(
+        pool: Option<Arc<rayon::ThreadPool>>,
         model: Arc<EnvModel>,
         first: usize,
         num_envs: usize,
@@ -62,6 +88,7 @@ impl VecEnv {
             obs: vec![0.0; num_envs * obs_dim],
             final_obs: vec![0.0; num_envs * obs_dim],
             infos: vec![StepInfo::default(); num_envs],
+            pool,
         };
         v.reset_all();
         Ok(v)
@@ -84,10 +111,12 @@ impl VecEnv {
     /// Resets every environment.
     pub fn reset_all(&mut self) {
         let d = self.obs_dim;
-        self.envs
-            .par_iter_mut()
-            .zip(self.obs.par_chunks_mut(d))
-            .for_each(|(env, obs)| env.reset(obs));
+        let (envs, obs) = (&mut self.envs, &mut self.obs);
+        in_pool(self.pool.as_deref(), || {
+            envs.par_iter_mut()
+                .zip(obs.par_chunks_mut(d))
+                .for_each(|(env, obs)| env.reset(obs));
+        });
     }
 
     /// Steps every environment with its slice of `actions` (physical units, `num_envs ×
@@ -99,19 +128,26 @@ impl VecEnv {
             self.envs.len() * a,
             "actions of the wrong size"
         );
-        self.envs
-            .par_iter_mut()
-            .zip(self.obs.par_chunks_mut(d))
-            .zip(self.final_obs.par_chunks_mut(d))
-            .zip(self.infos.par_iter_mut())
-            .zip(actions.par_chunks(a))
-            .for_each(|((((env, obs), final_obs), info), act)| {
-                *info = env.step(act, obs);
-                if info.done != Done::Running {
-                    final_obs.copy_from_slice(obs);
-                    env.reset(obs);
-                }
-            });
+        let (envs, obs, final_obs, infos) = (
+            &mut self.envs,
+            &mut self.obs,
+            &mut self.final_obs,
+            &mut self.infos,
+        );
+        in_pool(self.pool.as_deref(), || {
+            envs.par_iter_mut()
+                .zip(obs.par_chunks_mut(d))
+                .zip(final_obs.par_chunks_mut(d))
+                .zip(infos.par_iter_mut())
+                .zip(actions.par_chunks(a))
+                .for_each(|((((env, obs), final_obs), info), act)| {
+                    *info = env.step(act, obs);
+                    if info.done != Done::Running {
+                        final_obs.copy_from_slice(obs);
+                        env.reset(obs);
+                    }
+                });
+        });
     }
 
     /// Number of environments.

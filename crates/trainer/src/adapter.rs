@@ -72,14 +72,16 @@ pub struct SimEnvs {
 }
 
 impl SimEnvs {
-    /// Environments `first..first + num_envs` of a run of `model` seeded from `seed`.
+    /// Environments `first..first + num_envs` of a run of `model` seeded from `seed`,
+    /// stepping in `pool`.
     pub fn new(
+        pool: Arc<rayon::ThreadPool>,
         model: Arc<EnvModel>,
         first: usize,
         num_envs: usize,
         seed: u64,
     ) -> sim::Result<Self> {
-        let venv = VecEnv::new_slice(model.clone(), first, num_envs, seed)?;
+        let venv = VecEnv::new_slice_in(Some(pool), model.clone(), first, num_envs, seed)?;
         Ok(Self {
             phys: vec![0.0; num_envs * model.act_dim()],
             venv,

@@ -89,7 +89,7 @@ fn run_on(
 ) -> Result<()> {
     let (cfg, dir, resuming) = open_run(config_path, resume, overrides, comm.is_root())?;
     let mut t = Trainer::new(cfg, dir, resuming, comm)?;
-    let stop = stop_flag();
+    let stop = stop_flag()?;
     let bar = progress_bar(&t);
     if !t.resumed() {
         t.seed_normaliser()?;
@@ -140,4 +140,6 @@ struct Trainer<'c> {
     wall_before: f64,
     /// libtorch's threads for the PPO update (the rollouts and tests run it on one).
     update_threads: usize,
+    /// The environments' threads (`[train] threads`): the run's own rayon pool.
+    pool: Arc<rayon::ThreadPool>,
 }

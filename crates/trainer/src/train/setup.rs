@@ -16,7 +16,7 @@ use runspec::run_folder::RunFolder;
 use super::Trainer;
 use super::run_files::{checkpoint_meta, portable, prepare_folder, trainer_state};
 use super::state::{TrainerState, iter_seed};
-use super::threads::set_threads;
+use super::threads::run_pool;
 
 impl<'c> Trainer<'c> {
     /// Builds the environments (this rank's share), the agent (restoring its saved state on
@@ -45,7 +45,7 @@ impl<'c> Trainer<'c> {
         } else {
             None
         };
-        let threads = set_threads(cfg.train.threads, comm.local_ranks());
+        let (pool, threads) = run_pool(cfg.train.threads, comm.local_ranks())?;
         let seed = cfg.train.seed;
         anyhow::ensure!(
             cfg.train.num_envs >= comm.size(),
@@ -58,6 +58,7 @@ impl<'c> Trainer<'c> {
             Self::agent_and_state(&cfg, &ppo_cfg, &model, &dir, resuming, comm)?;
         agent.broadcast_from_root(comm);
         let envs = SimEnvs::new(
+            Arc::clone(&pool),
             model.clone(),
             first_env,
             envs_here,
@@ -117,6 +118,7 @@ impl<'c> Trainer<'c> {
             session_start: Instant::now(),
             wall_before,
             update_threads: threads,
+            pool,
         })
     }
 

@@ -25,6 +25,7 @@ impl Trainer<'_> {
         }
         let t0 = Instant::now();
         let report = test(
+            &self.pool,
             &self.agent,
             &self.test_model,
             self.cfg.train.test_episodes,
@@ -48,6 +49,7 @@ impl Trainer<'_> {
 /// The test phase with the agent's deterministic policy; each rank runs its share of the
 /// episodes, and their sums make the report.
 pub(super) fn test(
+    pool: &rayon::ThreadPool,
     agent: &ppo::Agent,
     model: &Arc<sim::EnvModel>,
     episodes: usize,
@@ -67,7 +69,7 @@ pub(super) fn test(
         }
     };
     let (first, count) = cluster::share(episodes, comm);
-    let part = evaluate::evaluate_part(model, first..first + count, seed, &mut act)?;
+    let part = evaluate::evaluate_part(Some(pool), model, first..first + count, seed, &mut act)?;
     let mut sums = part.to_vec();
     comm.sum_f64(&mut sums);
     Ok(evaluate::EvalSums::from_vec(&sums).report(model)?)
