@@ -239,11 +239,11 @@ fn a_run_stopped_before_its_first_save_resumes_by_starting_over() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-#[test]
-fn sigterm_saves_and_prints_the_resume_command() {
-    let Some((dir, cfg)) = config("sigterm", 100_000) else {
-        return;
-    };
+/// Starts the smoke run of `iterations` iterations, sends `signal` (`TERM`, `HUP`) after
+/// its first metrics line, and checks that it saved, said how to continue and exited 0.
+/// Returns the run folder and the temporary folder holding it.
+fn stopped_by(signal: &str, test: &str, iterations: u64) -> Option<(PathBuf, PathBuf)> {
+    let (dir, cfg) = config(test, iterations)?;
     let run = dir.join("runs/smoke");
     let child = Command::new(env!("CARGO_BIN_EXE_trainer"))
         .arg(cfg.to_str().unwrap())
@@ -258,21 +258,56 @@ fn sigterm_saves_and_prints_the_resume_command() {
         std::thread::sleep(Duration::from_millis(50));
     }
     let ok = Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
+        .args([format!("-{signal}"), child.id().to_string()])
         .status()
         .unwrap()
         .success();
     assert!(ok);
     let out = child.wait_with_output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{stdout}");
+    assert!(out.status.success(), "SIG{signal}: {stdout}");
     assert!(
         stdout.contains("interrupted") && stdout.contains("--resume"),
-        "{stdout}"
+        "SIG{signal}: {stdout}"
     );
-    // The state it saved resumes.
+    // It saved where it stopped: the latest checkpoint is its last iteration.
     let n = metric_iterations(&run).len() as u64;
+    assert!(
+        n < iterations,
+        "SIG{signal}: the run finished before the signal"
+    );
     let ck = policy::Checkpoint::load(&run.join("checkpoints/latest.safetensors")).unwrap();
-    assert_eq!(ck.iteration, n);
+    assert_eq!(ck.iteration, n, "SIG{signal}");
+    Some((run, dir))
+}
+
+#[test]
+fn sigterm_saves_and_prints_the_resume_command() {
+    let Some((_, dir)) = stopped_by("TERM", "sigterm", 100_000) else {
+        return;
+    };
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn sighup_saves_exits_0_and_the_resume_finishes_the_run() {
+    // A closed terminal: the run stops as on Ctrl-C, and `--resume` then runs it to its end.
+    let iterations = 300;
+    let Some((run, dir)) = stopped_by("HUP", "sighup", iterations) else {
+        return;
+    };
+    let out = Command::new(env!("CARGO_BIN_EXE_trainer"))
+        .args(["--resume", run.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    check_files(&run);
+    assert_eq!(metric_iterations(&run).len() as u64, iterations);
+    let ck = policy::Checkpoint::load(&run.join("checkpoints/latest.safetensors")).unwrap();
+    assert_eq!(ck.iteration, iterations);
     std::fs::remove_dir_all(&dir).unwrap();
 }
