@@ -9,7 +9,12 @@
 //! left as it was, and the [`Error`] names the file.
 //!
 //! This is the project's one API for writing a file: the crates' own error types wrap
-//! [`Error`] (`From`), and binaries pass it on as it is.
+//! [`Error`] (`From`), and binaries pass it on as it is. [`append`] adds one record to an
+//! append-only file (a run's metrics.jsonl) in one write.
+//!
+//! With the `fault-injection` feature (the tests' only), [`fault::fill_the_disk`] makes every
+//! later write of the calling thread fail as a full disk does (`ENOSPC`), so that the
+//! full-disk checks run on any machine, without mounting a small file system.
 
 use std::fs::File;
 use std::io::{self, Write as _};
@@ -39,6 +44,7 @@ impl std::error::Error for Error {
 /// Writes `bytes` to `path` atomically (see the crate documentation).
 pub fn write(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     write_with(path, |tmp| {
+        fault::check()?;
         let mut f = File::create(tmp)?;
         f.write_all(bytes)?;
         f.sync_all()
@@ -49,7 +55,8 @@ pub fn write(path: &Path, bytes: &[u8]) -> Result<(), Error> {
 /// such as libtorch's), then syncs it and renames it over `path` as [`write()`] does.
 pub fn write_with(path: &Path, fill: impl FnOnce(&Path) -> io::Result<()>) -> Result<(), Error> {
     let tmp = temporary_path(path);
-    let result = fill(&tmp)
+    let result = fault::check()
+        .and_then(|()| fill(&tmp))
         .and_then(|()| File::open(&tmp)?.sync_all())
         .and_then(|()| std::fs::rename(&tmp, path));
     if let Err(source) = result {
@@ -65,6 +72,46 @@ pub fn write_with(path: &Path, fill: impl FnOnce(&Path) -> io::Result<()>) -> Re
         let _ = dir.sync_all();
     }
     Ok(())
+}
+
+/// Appends `bytes` to `file` (opened for appending; `path` names it in the error) in one
+/// write and flushes it, so that a hard kill leaves the record whole or absent.
+pub fn append(file: &mut File, path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    fault::check()
+        .and_then(|()| file.write_all(bytes))
+        .and_then(|()| file.flush())
+        .map_err(|source| Error {
+            path: path.to_path_buf(),
+            source,
+        })
+}
+
+/// The injected full disk of the tests (feature `fault-injection`); without the feature,
+/// nothing is ever injected.
+pub mod fault {
+    use std::io;
+
+    #[cfg(feature = "fault-injection")]
+    std::thread_local! {
+        static DISK_FULL: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    }
+
+    /// From now on, every write of the calling thread fails as on a full disk (`ENOSPC`,
+    /// "No space left on device"). The trainer writes its run folder from its main thread;
+    /// a thread's own flag keeps the tests that run beside it in one process unaffected.
+    #[cfg(feature = "fault-injection")]
+    pub fn fill_the_disk() {
+        DISK_FULL.with(|f| f.set(true));
+    }
+
+    /// The injected error, if the disk was filled.
+    pub(crate) fn check() -> io::Result<()> {
+        #[cfg(feature = "fault-injection")]
+        if DISK_FULL.with(std::cell::Cell::get) {
+            return Err(io::Error::from_raw_os_error(28));
+        }
+        Ok(())
+    }
 }
 
 /// The folder `path` is in (`.` for a bare file name).
@@ -109,6 +156,32 @@ mod tests {
             .collect();
         v.sort();
         v
+    }
+
+    #[cfg(feature = "fault-injection")]
+    #[test]
+    fn an_injected_full_disk_fails_every_later_write_and_keeps_the_old_contents() {
+        let d = temp_dir("full");
+        let (p, log) = (d.join("state.pt"), d.join("metrics.jsonl"));
+        write(&p, b"good").unwrap();
+        let mut f = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&log)
+            .unwrap();
+        append(&mut f, &log, b"line 1\n").unwrap();
+        fault::fill_the_disk();
+        for err in [
+            write(&p, b"new").unwrap_err(),
+            write_with(&p, |tmp| std::fs::write(tmp, b"new")).unwrap_err(),
+            append(&mut f, &log, b"line 2\n").unwrap_err(),
+        ] {
+            assert_eq!(err.source.raw_os_error(), Some(28), "{err}");
+            assert!(err.to_string().contains("No space left on device"), "{err}");
+        }
+        assert_eq!(std::fs::read(&p).unwrap(), b"good");
+        assert_eq!(std::fs::read(&log).unwrap(), b"line 1\n");
+        assert_eq!(entries(&d), ["metrics.jsonl", "state.pt"]);
     }
 
     #[test]

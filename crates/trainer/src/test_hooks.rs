@@ -12,7 +12,9 @@
 //!   `error`s (returns an error), `panic`s, is `kill`ed (SIGKILL, by `kill -9` on itself),
 //!   or `perturb`s its training state (nudges its actor learning rate, so that the next
 //!   checksum comparison differs), or hands the learner a NaN observation (`nan_obs`: the
-//!   first observation of its first environment, at the iteration's first rollout step).
+//!   first observation of its first environment, at the iteration's first rollout step), or
+//!   fills the disk (`disk_full`: every later write of the process fails with `ENOSPC`,
+//!   atomic_write's injected full disk).
 
 #[cfg(feature = "test-hooks")]
 pub use hooks::*;
@@ -93,13 +95,17 @@ mod hooks {
         (rank == comm.rank() && at == iteration).then_some(kind)
     }
 
-    /// Fails as asked at the start of `iteration` (`error`, `panic`, `kill`).
+    /// Fails as asked at the start of `iteration` (`error`, `panic`, `kill`, `disk_full`).
     pub fn fault(comm: &dyn Collective, iteration: u64) -> Result<()> {
         match fault_here(comm, iteration).as_deref() {
             Some("error") => {
                 anyhow::bail!("{FAULT_VAR}: an error on purpose at iteration {iteration}")
             }
             Some("panic") => panic!("{FAULT_VAR}: a panic on purpose at iteration {iteration}"),
+            Some("disk_full") => {
+                atomic_write::fault::fill_the_disk();
+                Ok(())
+            }
             Some("kill") => {
                 let _ = std::process::Command::new("kill")
                     .args(["-9", &std::process::id().to_string()])

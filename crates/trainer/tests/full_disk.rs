@@ -1,9 +1,10 @@
-//! A full disk while training (issue 12, point 3): the run folder lies on an 8 MiB tmpfs
-//! that is filled up while the smoke run trains. The trainer must stop with an error that
-//! names the file it could not write and says the device is full; the last checkpoint and
-//! saved state stay loadable; once space is freed, `--resume` finishes the run with every
-//! metrics line in order (a line torn by the full disk is dropped by the resume).
-//! Mounting needs root: without it the test prints SKIP and the reason.
+//! A full disk while training: the trainer must stop with an error that names the file it
+//! could not write and says the device is full; the last checkpoint and saved state stay
+//! loadable; once space is freed, `--resume` finishes the run with every metrics line in
+//! order (a line torn by the full disk is set aside by the resume). Two ways: the run folder
+//! on an 8 MiB tmpfs filled up while the smoke run trains (mounting needs root: without it
+//! that test prints SKIP and the reason), and, on any machine, atomic_write's injected full
+//! disk (the `disk_full` test hook: every write from iteration 13 on fails with ENOSPC).
 #![allow(
     clippy::unwrap_used,
     reason = "test code: a failed unwrap is a failed test"
@@ -97,5 +98,63 @@ fn a_full_disk_stops_the_run_with_a_clear_error_and_keeps_the_last_checkpoint() 
         .collect();
     assert_eq!(iters, (1..=iterations).collect::<Vec<_>>());
     drop(_mount);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The checks after a run stopped by a full disk, and the resume once it is not full.
+fn stopped_by_a_full_disk_then_resumed(
+    out: std::process::Output,
+    run: &std::path::Path,
+    iterations: u64,
+) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "the run went on with a full disk");
+    println!("full disk: {}", stderr.trim());
+    assert!(
+        stderr.contains("No space left on device"),
+        "the error does not say the disk is full: {stderr}"
+    );
+    assert!(
+        stderr.contains(&run.display().to_string()),
+        "the error does not name the file in the run folder: {stderr}"
+    );
+    let ck = policy::Checkpoint::load(&run.join("checkpoints/latest.safetensors")).unwrap();
+    assert!(ck.iteration >= 10, "latest is iteration {}", ck.iteration);
+    let (ok, stdout, stderr) = common::trainer(&["--resume", run.to_str().unwrap()]);
+    assert!(ok, "{stdout}\n{stderr}");
+    let text = std::fs::read_to_string(run.join("metrics.jsonl")).unwrap();
+    let iters: Vec<u64> = text
+        .lines()
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap_or_else(|e| panic!("{l:?}: {e}"))
+                ["iteration"]
+                .as_u64()
+                .unwrap()
+        })
+        .collect();
+    assert_eq!(iters, (1..=iterations).collect::<Vec<_>>());
+}
+
+#[cfg(feature = "test-hooks")]
+#[test]
+fn an_injected_full_disk_stops_the_run_with_a_clear_error_and_the_resume_finishes_it() {
+    let iterations = 40;
+    let Some((dir, cfg)) = common::smoke("injected-full-disk", 32 * (iterations + 1)) else {
+        return;
+    };
+    let run = dir.join("runs/smoke");
+    // Past the first state save (iteration 10), every write fails from iteration 13 on: the
+    // first to fail is iteration 13's metrics line.
+    let out = Command::new(env!("CARGO_BIN_EXE_trainer"))
+        .arg(&cfg)
+        .env("DEEPMIMIC_TEST_FAULT", "disk_full:0:13")
+        .output()
+        .unwrap();
+    let lines = std::fs::read_to_string(run.join("metrics.jsonl"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(lines, 12, "every metrics line before the full disk is kept");
+    stopped_by_a_full_disk_then_resumed(out, &run, iterations);
     let _ = std::fs::remove_dir_all(&dir);
 }

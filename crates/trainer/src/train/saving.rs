@@ -1,8 +1,6 @@
 //! What an iteration leaves: its metrics row, the checkpoints and the saved state, and the
 //! run's last words.
 
-use std::io::Write as _;
-
 use anyhow::{Context as _, Result};
 
 use runspec::MetricsRow;
@@ -31,10 +29,11 @@ impl Trainer<'_> {
         let Some(metrics) = self.metrics.as_mut() else {
             return Ok(());
         };
-        metrics
-            .write_all(row.to_line().as_bytes())
-            .and_then(|()| metrics.flush())
-            .with_context(|| format!("writing {}", self.dir.metrics().display()))
+        Ok(atomic_write::append(
+            metrics,
+            &self.dir.metrics(),
+            row.to_line().as_bytes(),
+        )?)
     }
 
     /// The checkpoints of this iteration: the state and `latest` at a save point, those kept
