@@ -212,7 +212,7 @@ fn tch_and_plain_rust_forward_agree() {
     agent.act(&obs, 4, &mut mean, &mut val);
     let ck = agent.to_checkpoint(1, 2, "h", BTreeMap::new()).unwrap();
     let mut p = policy::Policy::new(ck);
-    let mut worst = 0.0f32;
+    let (mut worst, mut worst_value) = (0.0f32, 0.0f32);
     for r in 0..4 {
         let o = &obs[r * 197..(r + 1) * 197];
         let mut act = vec![0.0; 36];
@@ -222,10 +222,16 @@ fn tch_and_plain_rust_forward_agree() {
             let want = (k as f32 * 0.01) + 2.0 * mean[r * 36 + k];
             worst = worst.max((act[k] - want).abs());
         }
-        worst = worst.max((p.value(o) - val[r]).abs() / 20.0);
+        // The value in return units (up to 1 / (1 − γ) = 20): compared relative to its size,
+        // as f32 numbers of that size are.
+        worst_value = worst_value.max((p.value(o) - val[r]).abs() / val[r].abs().max(1.0));
     }
-    println!("largest difference {worst:.2e}");
-    assert!(worst < 1e-5, "tch and plain-Rust forward differ by {worst}");
+    println!("largest difference: actions {worst:.2e}, values (relative) {worst_value:.2e}");
+    assert!(worst < 1e-5, "tch and plain-Rust actions differ by {worst}");
+    assert!(
+        worst_value < 1e-5,
+        "tch and plain-Rust values differ by {worst_value} (relative)"
+    );
 }
 
 #[test]

@@ -67,10 +67,22 @@ fn non_finite_and_huge_actions_end_the_episode_as_invalid_and_the_env_carries_on
             let mut action = vec![0.0; a];
             action[..bad].fill(value);
             let (done, steps) = run_until_done(&mut env, &action, &mut obs, 60);
-            assert!(
-                matches!(done, Done::Invalid | Done::Fail),
-                "{what} in {bad} dimension(s): the episode went on ({done:?} after {steps} steps)"
-            );
+            if value.is_finite() {
+                // 1e30 is a target no joint can reach: the simulation explodes (Invalid) or
+                // the character falls.
+                assert!(
+                    matches!(done, Done::Invalid | Done::Fail),
+                    "{what} in {bad} dimension(s): the episode went on ({done:?} after {steps} steps)"
+                );
+            } else {
+                // A non-finite action never reaches the physics: the first step ends the
+                // episode as Invalid (ImitationEnv::step).
+                assert_eq!(
+                    (done, steps),
+                    (Done::Invalid, 1),
+                    "{what} in {bad} dimension(s)"
+                );
+            }
             if done == Done::Invalid {
                 expected_invalid += 1;
             }
@@ -80,12 +92,10 @@ fn non_finite_and_huge_actions_end_the_episode_as_invalid_and_the_env_carries_on
             );
         }
     }
-    // NaN and inf targets must be caught as invalid, not as falls: at least the six
-    // non-finite cases.
-    assert!(
-        expected_invalid >= 6,
-        "invalid episodes: {expected_invalid}"
-    );
+    // The six non-finite cases, and 1e30 in all 36 dimensions (it explodes at the first
+    // step; in one dimension the character falls after 50 steps, as measured): 7, each
+    // counted.
+    assert_eq!(expected_invalid, 7);
     assert_eq!(env.counters().invalid_episodes, expected_invalid);
     // A finite action afterwards: the next episode is a normal one (standing holds 2 s).
     env.reset(&mut obs);
@@ -132,9 +142,11 @@ fn a_nan_policy_in_one_environment_leaves_the_others_running() {
         }
         assert!(venv.obs().iter().all(|x| x.is_finite()), "step {step}");
     }
-    assert!(
-        invalid_0 >= 10,
-        "env 0 restarts and fails again: {invalid_0} invalid episodes"
+    // A NaN action ends its episode at the step it is given (ImitationEnv::step), and the
+    // environment restarts: every one of the 30 steps is an invalid episode of env 0.
+    assert_eq!(
+        invalid_0, 30,
+        "env 0 restarts and fails again at every step: {invalid_0} invalid episodes"
     );
     assert_eq!(venv.counters().invalid_episodes, invalid_0);
 }

@@ -42,7 +42,8 @@ const FIRST_ITERATION_TOLERANCE: f32 = 1e-6;
 /// that the physics pulls further apart. Measured here: 0.124 (RMS difference 1.2e-3 for a
 /// movement of 9.8e-3). Ranks that learnt from other samples than one process, or in
 /// another order, would differ by about as much as the weights moved (a fraction near 1).
-const TEN_ITERATIONS_FRACTION: f64 = 0.5;
+/// The bound, 0.2, is the measured 0.124 with room for the reordering to land elsewhere.
+const TEN_ITERATIONS_FRACTION: f64 = 0.2;
 
 /// `mpirun -n 2 trainer ARGS` (or an MPMD command line when `args` holds a `:`), from the
 /// repository root, with a 120 s timeout.
