@@ -16,6 +16,7 @@ use crate::error::{Error, Result};
 use crate::normalizer::RunningNorm;
 use crate::optim::Optim;
 
+pub mod archive;
 mod state;
 mod sync;
 mod update;

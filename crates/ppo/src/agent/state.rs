@@ -53,7 +53,14 @@ impl Agent {
             path: path.display().to_string(),
             message,
         };
-        let named: BTreeMap<String, Tensor> = Tensor::load_multi(path)?.into_iter().collect();
+        // libtorch's reader trusts the file (a damaged one can abort the process): check the
+        // archive's structure and every entry's CRC-32 first.
+        let bytes = std::fs::read(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+        super::archive::check(&bytes).map_err(bad)?;
+        let named: BTreeMap<String, Tensor> = Tensor::load_multi(path)
+            .map_err(|e| bad(format!("libtorch cannot read it: {e}")))?
+            .into_iter()
+            .collect();
         let get = |k: &str| named.get(k).ok_or_else(|| bad(format!("missing {k}")));
         tch::no_grad(|| -> Result<()> {
             for (name, mut t) in self.vs.variables() {
