@@ -14,7 +14,7 @@ use rand::Rng as _;
 use crate::camera::{OrbitCamera, ViewPreset};
 use crate::file_browser::FileBrowser;
 use crate::gpu::ViewerGpu;
-use crate::session::Session;
+use crate::stage::Stage;
 use crate::view::ViewOptions;
 
 pub mod clock;
@@ -59,10 +59,10 @@ impl Default for PushSettings {
     }
 }
 
-/// One view: a session and its camera.
+/// One view: a stage and its camera.
 pub struct Pane {
     /// The character.
-    pub session: Session,
+    pub stage: Stage,
     /// Its camera.
     pub camera: OrbitCamera,
     /// Where the view was drawn in the last frame (points); `None` before the first frame.
@@ -74,9 +74,9 @@ pub struct Pane {
 }
 
 impl Pane {
-    fn new(session: Session, view_id: u64) -> Self {
+    fn new(stage: Stage, view_id: u64) -> Self {
         Self {
-            session,
+            stage,
             camera: OrbitCamera::preset(ViewPreset::Side, CAMERA_TARGET_M),
             view_rect: None,
             view_id,
@@ -123,9 +123,9 @@ pub struct ViewerApp {
 }
 
 impl ViewerApp {
-    /// An app showing `sessions` (one, or two to compare). With a render state the 3D state
+    /// An app showing `stages` (one, or two to compare). With a render state the 3D state
     /// is installed into it (MSAA 1 on software renderers, 4 otherwise).
-    pub fn new(render_state: Option<&egui_wgpu::RenderState>, sessions: Vec<Session>) -> Self {
+    pub fn new(render_state: Option<&egui_wgpu::RenderState>, stages: Vec<Stage>) -> Self {
         if let Some(rs) = render_state {
             let software = rs.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
             ViewerGpu::install(rs, if software { 1 } else { 4 });
@@ -152,22 +152,22 @@ impl ViewerApp {
             rng: rand::SeedableRng::seed_from_u64(11),
             next_view_id: 1,
         };
-        for s in sessions {
+        for s in stages {
             app.add_pane(s);
         }
         app
     }
 
-    fn add_pane(&mut self, session: Session) {
+    fn add_pane(&mut self, stage: Stage) {
         let id = self.next_view_id;
         self.next_view_id += 1;
-        self.panes.push(Pane::new(session, id));
+        self.panes.push(Pane::new(stage, id));
     }
 
     /// Opens `path` into pane `k` (0 replaces the main view, 1 the comparison); errors
     /// become messages.
     pub fn open(&mut self, path: &Path, k: usize) {
-        match Session::open(path, None) {
+        match Stage::open(path, None) {
             Ok(s) => {
                 if k < self.panes.len() {
                     let id = self.panes[k].view_id;
@@ -185,7 +185,7 @@ impl ViewerApp {
     fn sync_resets(&mut self, phase: Option<f64>) {
         let phase = phase.unwrap_or_else(|| self.rng.random_range(0.0..1.0));
         for p in &mut self.panes {
-            p.session.reset(Some(phase));
+            p.stage.reset(Some(phase));
             p.down_secs = 0.0;
             p.accumulator_secs = 0.0;
         }
@@ -257,7 +257,7 @@ impl ViewerApp {
         if due {
             self.last_follow = Some(std::time::Instant::now());
             for p in &mut self.panes {
-                if let Err(e) = p.session.follow() {
+                if let Err(e) = p.stage.follow() {
                     let m = format!("Could not load the newer checkpoint: {e}");
                     if !self.messages.contains(&m) {
                         self.messages.push(m);
@@ -265,7 +265,7 @@ impl ViewerApp {
                 }
             }
         }
-        if self.panes.iter().any(|p| p.session.follows_training()) {
+        if self.panes.iter().any(|p| p.stage.follows_training()) {
             ctx.request_repaint_after(std::time::Duration::from_secs_f64(FOLLOW_INTERVAL_SECS));
         }
     }

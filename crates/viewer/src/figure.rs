@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::gpu::SceneCallback;
 use crate::gpu::headless::OffscreenUi;
 use crate::plots;
-use crate::session::Session;
+use crate::stage::Stage;
 use crate::view::{self, Ghost, ViewOptions};
 
 /// What to render.
@@ -74,21 +74,17 @@ pub fn parse_times(text: &str) -> std::result::Result<Vec<f64>, String> {
     Ok(out)
 }
 
-/// Renders one snapshot of `session` (its current state) with `camera`.
+/// Renders one snapshot of `stage` (its current state) with `camera`.
 pub fn snapshot(
     ui: &mut OffscreenUi,
-    session: &Session,
+    stage: &Stage,
     camera: &OrbitCamera,
     spec: &FigureSpec,
 ) -> Result<RgbaImage> {
     let size = spec.size_px;
-    let frame = Arc::new(view::frame(session, camera, &spec.options, size));
-    let inset = spec.value_inset && session.has_policy();
-    let title = format!(
-        "{}   t = {:.2} s",
-        session.source.label(),
-        session.time_secs
-    );
+    let frame = Arc::new(view::frame(stage, camera, &spec.options, size));
+    let inset = spec.value_inset && stage.has_policy();
+    let title = format!("{}   t = {:.2} s", stage.source.label(), stage.time_secs);
     let img = ui.render(size, |ui| {
         egui::CentralPanel::default()
             .frame(egui::Frame::NONE)
@@ -121,7 +117,7 @@ pub fn snapshot(
                         .fill(egui::Color32::from_white_alpha(200))
                         .inner_margin(2.0)
                         .show(&mut child, |ui| {
-                            plots::value_plot_ui(ui, "value inset", &session.history, h - 8.0);
+                            plots::value_plot_ui(ui, "value inset", &stage.history, h - 8.0);
                         });
                 }
             });
@@ -129,16 +125,16 @@ pub fn snapshot(
     Ok(img)
 }
 
-/// Steps `sessions` from the spec's start phase and renders a snapshot of each at every
-/// time, calling `each(row, column, image)`; stops early for a session once it has fallen
+/// Steps `stages` from the spec's start phase and renders a snapshot of each at every
+/// time, calling `each(row, column, image)`; stops early for a stage once it has fallen
 /// (its later snapshots show it lying down).
 pub fn render_frames(
     ui: &mut OffscreenUi,
-    sessions: &mut [Session],
+    stages: &mut [Stage],
     spec: &FigureSpec,
     mut each: impl FnMut(usize, usize, RgbaImage) -> Result<()>,
 ) -> Result<()> {
-    for (row, s) in sessions.iter_mut().enumerate() {
+    for (row, s) in stages.iter_mut().enumerate() {
         s.reset(Some(spec.start_phase));
         let mut camera = OrbitCamera::preset(spec.view, glam::Vec3::new(0.0, 0.9, 0.0));
         for (col, &t) in spec.times_secs.iter().enumerate() {
@@ -153,17 +149,17 @@ pub fn render_frames(
     Ok(())
 }
 
-/// The strip: one row per session, one column per time.
+/// The strip: one row per stage, one column per time.
 pub fn render_strip(
     ui: &mut OffscreenUi,
-    sessions: &mut [Session],
+    stages: &mut [Stage],
     spec: &FigureSpec,
 ) -> Result<RgbaImage> {
     let [w, h] = spec.size_px;
     let cols = spec.times_secs.len() as u32;
-    let rows = sessions.len() as u32;
+    let rows = stages.len() as u32;
     let mut strip = RgbaImage::new(w * cols, h * rows);
-    render_frames(ui, sessions, spec, |r, c, img| {
+    render_frames(ui, stages, spec, |r, c, img| {
         image::imageops::replace(
             &mut strip,
             &img,

@@ -14,11 +14,11 @@ pub mod file_browser;
 pub mod gpu;
 pub mod plots;
 pub mod scene;
-pub mod session;
 pub mod source;
+pub mod stage;
 pub mod video;
 pub mod view;
 
 pub use app::ViewerApp;
 pub use error::{Error, Result};
-pub use session::Session;
+pub use stage::Stage;

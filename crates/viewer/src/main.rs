@@ -9,7 +9,7 @@ use viewer::figure::{self, FigureSpec};
 use viewer::gpu::Gpu;
 use viewer::gpu::headless::OffscreenUi;
 use viewer::view::{Ghost, ViewOptions};
-use viewer::{Session, ViewerApp};
+use viewer::{Stage, ViewerApp};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum ViewArg {
@@ -105,16 +105,16 @@ struct Cli {
     exit_after: Option<f64>,
 }
 
-fn sessions(cli: &Cli) -> Result<Vec<Session>> {
+fn stages(cli: &Cli) -> Result<Vec<Stage>> {
     let mut out = Vec::new();
     if let Some(m) = &cli.motion {
-        out.push(Session::open(m, cli.character.as_deref())?);
+        out.push(Stage::open(m, cli.character.as_deref())?);
     } else if let Some(pair) = &cli.compare {
         for p in pair {
-            out.push(Session::open(p, None)?);
+            out.push(Stage::open(p, None)?);
         }
     } else if let Some(t) = &cli.target {
-        out.push(Session::open(t, None)?);
+        out.push(Stage::open(t, None)?);
     } else {
         bail!("give a run folder, a checkpoint, --motion CLIP or --compare A B (see --help)");
     }
@@ -129,7 +129,7 @@ fn ghost(g: GhostArg) -> Ghost {
     }
 }
 
-fn headless(cli: &Cli, mut sessions: Vec<Session>) -> Result<()> {
+fn headless(cli: &Cli, mut stages: Vec<Stage>) -> Result<()> {
     if cli.out.is_none() && cli.frames_dir.is_none() && cli.video.is_none() {
         bail!(
             "--headless needs --out strip.png, --frames-dir DIR and/or --video FILE.mp4|FILE.gif"
@@ -170,12 +170,12 @@ fn headless(cli: &Cli, mut sessions: Vec<Session>) -> Result<()> {
         gpu.info.name, gpu.info.backend, gpu.info.device_type
     );
     let mut ui = OffscreenUi::new(gpu);
-    let total = sessions.len() * spec.times_secs.len();
+    let total = stages.len() * spec.times_secs.len();
     let bar = indicatif::ProgressBar::new(total as u64);
     if let Some(dir) = &cli.frames_dir {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        let rows = sessions.len();
-        figure::render_frames(&mut ui, &mut sessions, &spec, |r, c, img| {
+        let rows = stages.len();
+        figure::render_frames(&mut ui, &mut stages, &spec, |r, c, img| {
             let name = if rows > 1 {
                 format!("frame_{r}_{c:05}.png")
             } else {
@@ -201,7 +201,7 @@ fn headless(cli: &Cli, mut sessions: Vec<Session>) -> Result<()> {
             )
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
-        viewer::video::render_video(&mut ui, &mut sessions, &video, path, |k, _| {
+        viewer::video::render_video(&mut ui, &mut stages, &video, path, |k, _| {
             bar.set_position(k as u64)
         })?;
         bar.finish_and_clear();
@@ -213,7 +213,7 @@ fn headless(cli: &Cli, mut sessions: Vec<Session>) -> Result<()> {
         );
     }
     if let Some(out) = &cli.out {
-        let strip = figure::render_strip(&mut ui, &mut sessions, &spec)?;
+        let strip = figure::render_strip(&mut ui, &mut stages, &spec)?;
         figure::save_png(&strip, out)?;
         eprintln!(
             "viewer: wrote {} ({}x{} px)",
@@ -225,7 +225,7 @@ fn headless(cli: &Cli, mut sessions: Vec<Session>) -> Result<()> {
     Ok(())
 }
 
-fn live(cli: &Cli, sessions: Vec<Session>) -> Result<()> {
+fn live(cli: &Cli, stages: Vec<Stage>) -> Result<()> {
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_inner_size([1280.0, 720.0])
@@ -243,13 +243,13 @@ fn live(cli: &Cli, sessions: Vec<Session>) -> Result<()> {
         "deepmimic-rs viewer",
         options,
         Box::new(move |cc| {
-            let mut app = ViewerApp::new(cc.wgpu_render_state.as_ref(), sessions);
+            let mut app = ViewerApp::new(cc.wgpu_render_state.as_ref(), stages);
             if let Some(g) = ghost_choice {
                 app.options.ghost = g;
             }
             app.phase = phase as f32;
             for p in &mut app.panes {
-                p.session.reset(Some(phase));
+                p.stage.reset(Some(phase));
             }
             app.exit_after_secs = exit_after;
             Ok(Box::new(app))
@@ -264,7 +264,7 @@ fn live(cli: &Cli, sessions: Vec<Session>) -> Result<()> {
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
-    let result = sessions(&cli).and_then(|s| {
+    let result = stages(&cli).and_then(|s| {
         if cli.headless {
             headless(&cli, s)
         } else {

@@ -6,8 +6,8 @@ use std::collections::VecDeque;
 
 use egui_plot::{Legend, Line, Plot, PlotPoints};
 
-use crate::session::Sample;
 use crate::source::MetricsRow;
+use crate::stage::Sample;
 
 /// (t, V) points of the history, t in seconds relative to the newest sample (≤ 0).
 pub fn value_series(history: &VecDeque<Sample>) -> Vec<[f64; 2]> {

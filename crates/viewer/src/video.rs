@@ -14,7 +14,7 @@ use crate::camera::OrbitCamera;
 use crate::error::{Error, Result};
 use crate::figure::{FigureSpec, snapshot};
 use crate::gpu::headless::OffscreenUi;
-use crate::session::Session;
+use crate::stage::Stage;
 
 /// The fastest frame rate a GIF plays at: 2 hundredths of a second per frame.
 pub const MAX_GIF_FPS: f64 = 50.0;
@@ -249,11 +249,11 @@ impl Sink {
     }
 }
 
-/// Renders `sessions` (one row each, stepped together from the spec's start phase) into the
+/// Renders `stages` (one row each, stepped together from the spec's start phase) into the
 /// video `out`, calling `progress(frame, frames)` after each frame.
 pub fn render_video(
     ui: &mut OffscreenUi,
-    sessions: &mut [Session],
+    stages: &mut [Stage],
     spec: &VideoSpec,
     out: &Path,
     mut progress: impl FnMut(usize, usize),
@@ -277,8 +277,8 @@ pub fn render_video(
         ));
     }
     let [w, h] = spec.figure.size_px;
-    let rows = sessions.len().max(1) as u32;
-    let mut cameras: Vec<OrbitCamera> = sessions
+    let rows = stages.len().max(1) as u32;
+    let mut cameras: Vec<OrbitCamera> = stages
         .iter_mut()
         .map(|s| {
             s.reset(Some(spec.figure.start_phase));
@@ -290,7 +290,7 @@ pub fn render_video(
     let mut canvas = RgbaImage::new(w, h * rows);
     for k in 0..frames {
         let t = k as f64 / spec.fps;
-        for (row, (s, camera)) in sessions.iter_mut().zip(&mut cameras).enumerate() {
+        for (row, (s, camera)) in stages.iter_mut().zip(&mut cameras).enumerate() {
             let dt = s.control_dt_secs();
             while s.time_secs + 0.5 * dt < t && s.last_done == sim::Done::Running {
                 s.step();

@@ -1,12 +1,12 @@
 //! What a 3D view shows: the character, its ghost, shadows, contact markers and the push
-//! arrow, seen through a camera; built from a [`Session`] as plain data.
+//! arrow, seen through a camera; built from a [`Stage`] as plain data.
 
 use glam::Vec3;
 
 use crate::camera::OrbitCamera;
 use crate::gpu::{SKY_RGB, SceneFrame};
 use crate::scene::{self, CharacterStyle, GHOST_RGB, Item};
-use crate::session::Session;
+use crate::stage::Stage;
 
 /// Where the reference ghost is drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -53,28 +53,28 @@ pub fn ghost_offset_m(camera: &OrbitCamera, ghost: Ghost) -> Vec3 {
     }
 }
 
-/// The items of `session` under `options`, seen by `camera`.
-pub fn session_items(session: &Session, camera: &OrbitCamera, options: &ViewOptions) -> Vec<Item> {
-    let c = &session.model.character;
+/// The items of `stage` under `options`, seen by `camera`.
+pub fn stage_items(stage: &Stage, camera: &OrbitCamera, options: &ViewOptions) -> Vec<Item> {
+    let c = &stage.model.character;
     let mut items = Vec::new();
-    let state = session.state();
+    let state = stage.state();
     scene::character_items(c, state, &CharacterStyle::default(), &mut items);
     if options.shadows {
         scene::shadow_items(c, state, Vec3::ZERO, &mut items);
     }
     if options.contacts {
-        scene::contact_items(c, state, &session.contacts(), &mut items);
+        scene::contact_items(c, state, &stage.contacts(), &mut items);
     }
-    if options.ghost != Ghost::Off && session.has_policy() {
+    if options.ghost != Ghost::Off && stage.has_policy() {
         let offset = ghost_offset_m(camera, options.ghost);
         let style = CharacterStyle {
             tint_rgb: Some(GHOST_RGB),
             alpha: 0.35,
             offset_m: offset,
         };
-        scene::character_items(c, session.reference_state(), &style, &mut items);
+        scene::character_items(c, stage.reference_state(), &style, &mut items);
     }
-    if let Some((body, force)) = session.active_push() {
+    if let Some((body, force)) = stage.active_push() {
         let at = state.body_pos_m[body];
         // 1 m of arrow per 500 N, ending at the body.
         scene::arrow_items(at - force / 500.0, at, [1.0, 0.55, 0.0, 1.0], &mut items);
@@ -84,14 +84,14 @@ pub fn session_items(session: &Session, camera: &OrbitCamera, options: &ViewOpti
 
 /// The frame for a view of `width` × `height` pixels.
 pub fn frame(
-    session: &Session,
+    stage: &Stage,
     camera: &OrbitCamera,
     options: &ViewOptions,
     size_px: [u32; 2],
 ) -> SceneFrame {
     let aspect = size_px[0] as f32 / size_px[1].max(1) as f32;
     SceneFrame {
-        items: session_items(session, camera, options),
+        items: stage_items(stage, camera, options),
         view_proj: camera.view_projection(aspect),
         eye_m: camera.eye_m(),
         clear_rgb: SKY_RGB,

@@ -13,22 +13,22 @@ mod common;
 
 use glam::Vec3;
 use sim::Done;
-use viewer::Session;
+use viewer::Stage;
 use viewer::camera::{OrbitCamera, ViewPreset};
-use viewer::session::PUSH_SURVIVAL_SECS;
+use viewer::stage::PUSH_SURVIVAL_SECS;
 use viewer::view::{self, ViewOptions};
 
 const ROOT: usize = 0;
 const CHEST: usize = 1;
 
-fn standing_session(test: &str) -> Session {
+fn standing_stage(test: &str) -> Stage {
     let run = common::standing_run(test);
-    let s = Session::open(&run, None).unwrap();
+    let s = Stage::open(&run, None).unwrap();
     assert!(s.has_policy());
     s
 }
 
-fn run_for(s: &mut Session, secs: f64) {
+fn run_for(s: &mut Stage, secs: f64) {
     let steps = (secs / s.control_dt_secs()).ceil() as usize;
     for _ in 0..steps {
         s.step();
@@ -37,7 +37,7 @@ fn run_for(s: &mut Session, secs: f64) {
 
 #[test]
 fn the_fixture_stands_when_nobody_pushes() {
-    let mut s = standing_session("stands");
+    let mut s = standing_stage("stands");
     run_for(&mut s, 3.0);
     assert_eq!(s.last_done, Done::Running);
     assert_eq!(s.pushes.given, 0);
@@ -45,7 +45,7 @@ fn the_fixture_stands_when_nobody_pushes() {
 
 #[test]
 fn a_nudge_counts_as_survived_after_the_survival_window() {
-    let mut s = standing_session("nudge");
+    let mut s = standing_stage("nudge");
     s.push(ROOT, Vec3::new(50.0, 0.0, 0.0), 0.1);
     assert_eq!(s.pushes.given, 1);
     // Not decided before the window has passed.
@@ -58,7 +58,7 @@ fn a_nudge_counts_as_survived_after_the_survival_window() {
 
 #[test]
 fn a_shove_counts_as_a_fall_and_further_pushes_wait_for_a_reset() {
-    let mut s = standing_session("shove");
+    let mut s = standing_stage("shove");
     s.push(CHEST, Vec3::new(0.0, 0.0, 600.0), 0.3);
     run_for(&mut s, PUSH_SURVIVAL_SECS);
     assert_ne!(
@@ -78,7 +78,7 @@ fn a_shove_counts_as_a_fall_and_further_pushes_wait_for_a_reset() {
 #[test]
 fn clip_playback_ignores_pushes() {
     let run = common::standing_run("playback");
-    let mut s = Session::open(&run.join("stand.txt"), None).unwrap();
+    let mut s = Stage::open(&run.join("stand.txt"), None).unwrap();
     assert!(!s.has_policy());
     s.push(CHEST, Vec3::new(0.0, 0.0, 600.0), 0.3);
     assert_eq!(s.pushes.given, 0);
@@ -87,7 +87,7 @@ fn clip_playback_ignores_pushes() {
 
 #[test]
 fn the_push_arrow_ends_at_the_body_and_scales_with_the_force() {
-    let mut s = standing_session("arrow");
+    let mut s = standing_stage("arrow");
     let force = Vec3::new(0.0, 0.0, 300.0);
     s.push(CHEST, force, 0.2);
     assert_eq!(s.active_push(), Some((CHEST, force)));

@@ -145,13 +145,13 @@ fn headless_strip_through_egui_shows_the_clip_in_every_frame() {
     };
     let gpu = Gpu::new().unwrap_or_else(|e| panic!("{e}"));
     let mut ui = viewer::gpu::headless::OffscreenUi::new(gpu);
-    let mut sessions = vec![viewer::Session::open(&clip, None).unwrap()];
+    let mut stages = vec![viewer::Stage::open(&clip, None).unwrap()];
     let spec = viewer::figure::FigureSpec {
         times_secs: vec![0.0, 0.5, 1.0],
         size_px: [320, 240],
         ..viewer::figure::FigureSpec::default()
     };
-    let strip = viewer::figure::render_strip(&mut ui, &mut sessions, &spec).unwrap();
+    let strip = viewer::figure::render_strip(&mut ui, &mut stages, &spec).unwrap();
     assert_eq!((strip.width(), strip.height()), (960, 240));
     // In each snapshot the camera follows the root, so the character (dark against the sky)
     // sits on the vertical centre line, around the root's height.
@@ -180,7 +180,7 @@ fn headless_videos_are_a_gif_with_every_frame_and_an_mp4_ffprobe_reads() {
     };
     let gpu = Gpu::new().unwrap_or_else(|e| panic!("{e}"));
     let mut ui = viewer::gpu::headless::OffscreenUi::new(gpu);
-    let mut sessions = vec![viewer::Session::open(&clip, None).unwrap()];
+    let mut stages = vec![viewer::Stage::open(&clip, None).unwrap()];
     let dir = common::temp_dir("headless_video");
     // 0.5 s at 10 fps: t = 0, 0.1, ..., 0.5 s, six frames.
     let spec = viewer::video::VideoSpec {
@@ -193,10 +193,8 @@ fn headless_videos_are_a_gif_with_every_frame_and_an_mp4_ffprobe_reads() {
     };
     let gif = dir.join("walk.gif");
     let mut seen = Vec::new();
-    viewer::video::render_video(&mut ui, &mut sessions, &spec, &gif, |k, n| {
-        seen.push((k, n))
-    })
-    .unwrap();
+    viewer::video::render_video(&mut ui, &mut stages, &spec, &gif, |k, n| seen.push((k, n)))
+        .unwrap();
     assert_eq!(seen.last(), Some(&(6, 6)));
     let file = std::io::BufReader::new(std::fs::File::open(&gif).unwrap());
     let frames = image::codecs::gif::GifDecoder::new(file)
@@ -219,7 +217,7 @@ fn headless_videos_are_a_gif_with_every_frame_and_an_mp4_ffprobe_reads() {
     // MP4 through ffmpeg (scripts/setup-viewer.sh installs it); ffprobe reads its length:
     // six frames at 10 fps last 0.6 s.
     let mp4 = dir.join("walk.mp4");
-    viewer::video::render_video(&mut ui, &mut sessions, &spec, &mp4, |_, _| {})
+    viewer::video::render_video(&mut ui, &mut stages, &spec, &mp4, |_, _| {})
         .unwrap_or_else(|e| panic!("{e} (run scripts/setup-viewer.sh)"));
     let out = std::process::Command::new("ffprobe")
         .args([

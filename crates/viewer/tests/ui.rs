@@ -15,7 +15,7 @@ use egui::{Event, Modifiers, PointerButton, Vec2};
 use egui_kittest::kittest::Queryable as _;
 use egui_kittest::{Harness, SnapshotOptions};
 use viewer::app::{SHORTCUTS, help_ui};
-use viewer::{Session, ViewerApp};
+use viewer::{Stage, ViewerApp};
 
 fn snapshot_options() -> SnapshotOptions {
     // lavapipe and llvmpipe differ in a handful of anti-aliased pixels.
@@ -41,12 +41,12 @@ fn help_panel_lists_every_shortcut() {
 }
 
 fn app_harness(path: &Path) -> Harness<'static, ViewerApp> {
-    let session = Session::open(path, None).unwrap();
+    let stage = Stage::open(path, None).unwrap();
     Harness::builder()
         .with_size(egui::vec2(1280.0, 720.0))
         .wgpu()
         .build_eframe(move |cc| {
-            let mut app = ViewerApp::new(cc.wgpu_render_state.as_ref(), vec![session]);
+            let mut app = ViewerApp::new(cc.wgpu_render_state.as_ref(), vec![stage]);
             app.playing = false;
             app.show_stats = false;
             app
@@ -67,7 +67,7 @@ fn app_shows_a_clip_and_its_controls() {
     // One step while paused advances one control step (1/30 s).
     harness.get_by_label("Step").click();
     harness.run();
-    let t = harness.state().panes[0].session.time_secs;
+    let t = harness.state().panes[0].stage.time_secs;
     assert!((t - 1.0 / 30.0).abs() < 1e-9, "{t}");
     // Play starts the clock.
     harness.get_by_label("Play").click();
@@ -100,12 +100,7 @@ fn bad_input_is_a_message_not_a_crash() {
     harness.get_by_label(msgs[0].as_str());
     // The app still shows the clip it had.
     assert_eq!(harness.state().panes.len(), 1);
-    assert!(
-        harness.state().panes[0]
-            .session
-            .clip_label()
-            .contains("walk")
-    );
+    assert!(harness.state().panes[0].stage.clip_label().contains("walk"));
 }
 
 #[test]
@@ -132,14 +127,14 @@ fn right_drag_on_a_body_pushes_it_along_the_drag() {
         harness.run();
     }
     assert_eq!(
-        harness.state().panes[0].session.pushes.given,
+        harness.state().panes[0].stage.pushes.given,
         0,
         "pushes on release"
     );
     harness.event(button(press + Vec2::new(100.0, 0.0), false));
     harness.run();
     let app = harness.state();
-    let s = &app.panes[0].session;
+    let s = &app.panes[0].stage;
     assert_eq!(s.pushes.given, 1);
     // drag_push::drag_force: 100 points = the configured force, along the camera's right.
     let expected = app.panes[0].camera.right_horizontal() * app.push.force_n;
@@ -167,7 +162,7 @@ fn the_app_follows_a_training_in_progress() {
     std::thread::sleep(std::time::Duration::from_millis(1100));
     harness.run();
     assert_eq!(
-        harness.state().panes[0].session.checkpoint_iteration(),
+        harness.state().panes[0].stage.checkpoint_iteration(),
         Some((42, 1_234_567))
     );
     harness.get_by_label_contains("iteration 42, 1.23 M samples");

@@ -187,7 +187,7 @@ impl Trainer<'_> {
     /// Brings the clock up to date: rank 0's, on every rank, so that all ranks agree on
     /// the time budget. Returns whether any rank was asked to stop (`stop` is this rank's).
     pub(super) fn sync_clock(&mut self, stop: bool) -> bool {
-        self.state.wall_secs = self.wall_before + self.session_start.elapsed().as_secs_f64();
+        self.state.wall_secs = self.wall_before + self.started_at.elapsed().as_secs_f64();
         if !self.comm.is_parallel() {
             return stop;
         }

@@ -136,7 +136,7 @@ struct Trainer<'c> {
     metrics: Option<std::fs::File>,
     hash: String,
     meta: BTreeMap<String, String>,
-    session_start: Instant,
+    started_at: Instant,
     wall_before: f64,
     /// libtorch's threads for the PPO update (the rollouts and tests run it on one).
     update_threads: usize,

@@ -115,7 +115,7 @@ impl<'c> Trainer<'c> {
             metrics,
             hash,
             meta,
-            session_start: Instant::now(),
+            started_at: Instant::now(),
             wall_before,
             update_threads: threads,
             pool,
@@ -173,7 +173,7 @@ impl<'c> Trainer<'c> {
         let _ = self.envs.take_stats();
         let _ = self.envs.venv.take_start_outcomes();
         // The clock starts here, as it always has.
-        self.session_start = Instant::now();
+        self.started_at = Instant::now();
         Ok(())
     }
 }

@@ -78,7 +78,7 @@ impl ViewerApp {
     /// One control step of every pane.
     pub fn step_once(&mut self) {
         for p in &mut self.panes {
-            p.session.step();
+            p.stage.step();
         }
     }
 
@@ -98,7 +98,7 @@ impl ViewerApp {
     /// dropped. Returns the simulated time advanced (s; the most of any pane).
     pub fn advance(&mut self, wall_secs: f64) -> f64 {
         for p in &mut self.panes {
-            if p.session.last_done == sim::Done::Running {
+            if p.stage.last_done == sim::Done::Running {
                 p.down_secs = 0.0;
             } else {
                 p.down_secs += wall_secs;
@@ -121,7 +121,7 @@ impl ViewerApp {
         let Some(min_dt) = self
             .panes
             .iter()
-            .map(|p| p.session.control_dt_secs())
+            .map(|p| p.stage.control_dt_secs())
             .min_by(f64::total_cmp)
         else {
             return 0.0;
@@ -130,11 +130,11 @@ impl ViewerApp {
             (wall_secs * f64::from(self.speed)).min(f64::from(MAX_STEPS_PER_FRAME) * min_dt);
         let mut advanced_secs = 0.0f64;
         for p in &mut self.panes {
-            let dt = p.session.control_dt_secs();
+            let dt = p.stage.control_dt_secs();
             p.accumulator_secs += owed_secs;
             let mut n = 0u32;
             while p.accumulator_secs >= dt {
-                p.session.step();
+                p.stage.step();
                 p.accumulator_secs -= dt;
                 n += 1;
             }

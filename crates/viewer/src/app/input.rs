@@ -128,7 +128,7 @@ impl ViewerApp {
         {
             let pane = &self.panes[k];
             let projected = pane
-                .session
+                .stage
                 .state()
                 .body_pos_m
                 .iter()
@@ -150,7 +150,7 @@ impl ViewerApp {
             d.now = p;
         }
         if let Some(d) = self.drag.as_ref().filter(|d| d.pane == k) {
-            let at = self.panes[k].session.state().body_pos_m[d.body];
+            let at = self.panes[k].stage.state().body_pos_m[d.body];
             let force = drag_push::drag_force(d.start, d.now, right, self.push.force_n);
             scene::arrow_items(
                 at - force / ARROW_N_PER_M,
@@ -179,7 +179,7 @@ impl ViewerApp {
     fn push_all(&mut self, body: usize, force_n: Vec3) {
         let secs = f64::from(self.push.duration_secs);
         for p in &mut self.panes {
-            p.session.push(body, force_n, secs);
+            p.stage.push(body, force_n, secs);
         }
     }
 }

@@ -44,16 +44,16 @@ impl ViewerApp {
             ui.label(self.stats.summary());
         }
         if let Some(p) = self.panes.first()
-            && !p.session.metrics.is_empty()
+            && !p.stage.metrics.is_empty()
         {
             egui::CollapsingHeader::new("learning curve (metrics.jsonl)").show(ui, |ui| {
-                if let Some(m) = &p.session.metrics_problem {
+                if let Some(m) = &p.stage.metrics_problem {
                     ui.colored_label(MESSAGE_COLOR, m);
                 }
                 plots::learning_plot_ui(
                     ui,
-                    &p.session.metrics,
-                    p.session.model.sim.control_hz,
+                    &p.stage.metrics,
+                    p.stage.model.sim.control_hz,
                     LEARNING_PLOT_HEIGHT_PX,
                 );
             });
@@ -66,7 +66,7 @@ impl ViewerApp {
     /// What each view shows, and the buttons that open another.
     fn sources_ui(&mut self, ui: &mut egui::Ui) {
         for (k, p) in self.panes.iter().enumerate() {
-            let s = &p.session;
+            let s = &p.stage;
             ui.label(format!(
                 "{}: {}  |  {} on {}",
                 if k == 0 { "view" } else { "compare" },
@@ -129,7 +129,7 @@ impl ViewerApp {
         });
         ui.checkbox(&mut self.auto_reset, "reset 1 s after a fall");
         if let Some(p) = self.panes.first() {
-            let s = &p.session;
+            let s = &p.stage;
             ui.label(format!(
                 "t = {:.2} s  (clip {:.2} s)  |  {}",
                 s.time_secs,
@@ -170,14 +170,14 @@ impl ViewerApp {
             return;
         };
         let joints: Vec<String> = p
-            .session
+            .stage
             .model
             .character
             .joints
             .iter()
             .map(|j| j.name.clone())
             .collect();
-        let has_policy = p.session.has_policy();
+        let has_policy = p.stage.has_policy();
         let cam = p.camera;
         let current = joints.get(self.push.body).cloned().unwrap_or_default();
         egui::ComboBox::from_label("body to push")
@@ -210,7 +210,7 @@ impl ViewerApp {
             });
         });
         for p in &self.panes {
-            let s = p.session.pushes;
+            let s = p.stage.pushes;
             ui.label(format!(
                 "pushes: {} given, {} survived, {} fell",
                 s.given, s.survived, s.failed
@@ -226,13 +226,13 @@ impl ViewerApp {
         ui.columns(2 + usize::from(n > 1), |cols| {
             if let Some(p) = self.panes.first() {
                 cols[0].label("value V(s), last 10 s");
-                plots::value_plot_ui(&mut cols[0], "value 0", &p.session.history, h);
+                plots::value_plot_ui(&mut cols[0], "value 0", &p.stage.history, h);
                 cols[1].label("imitation reward terms");
-                plots::reward_plot_ui(&mut cols[1], "reward 0", &p.session.history, h);
+                plots::reward_plot_ui(&mut cols[1], "reward 0", &p.stage.history, h);
             }
             if let Some(p) = self.panes.get(1) {
                 cols[2].label("compare: value V(s)");
-                plots::value_plot_ui(&mut cols[2], "value 1", &p.session.history, h);
+                plots::value_plot_ui(&mut cols[2], "value 1", &p.stage.history, h);
             }
         });
     }

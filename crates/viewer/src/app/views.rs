@@ -24,7 +24,7 @@ impl ViewerApp {
     /// Where body `body` of pane `k` appeared in the last frame (points), for scripted input.
     pub fn body_screen_pos(&self, k: usize, body: usize, pixels_per_point: f32) -> Option<Pos2> {
         let pane = self.panes.get(k)?;
-        let at = *pane.session.state().body_pos_m.get(body)?;
+        let at = *pane.stage.state().body_pos_m.get(body)?;
         project_to_rect(&pane.camera, at, pane.view_rect?, pixels_per_point)
     }
 
@@ -58,12 +58,12 @@ impl ViewerApp {
                 pane.camera.zoom(scroll / WHEEL_POINTS_PER_ZOOM);
             }
         }
-        let root = pane.session.root_m();
+        let root = pane.stage.root_m();
         pane.camera.follow_root(root);
         pane.view_rect = Some(rect);
         let arrow = self.drag_push(ui, &response, k, rect);
         let pane = &self.panes[k];
-        let mut frame = view::frame(&pane.session, &pane.camera, &self.options, size_px);
+        let mut frame = view::frame(&pane.stage, &pane.camera, &self.options, size_px);
         frame.items.extend(arrow);
         ui.painter().add(egui_wgpu::Callback::new_paint_callback(
             rect,
@@ -73,7 +73,7 @@ impl ViewerApp {
                 frame: Arc::new(frame),
             },
         ));
-        let s = &pane.session;
+        let s = &pane.stage;
         let status = if s.last_done == sim::Done::Running {
             ""
         } else {

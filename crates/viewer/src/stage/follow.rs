@@ -1,4 +1,4 @@
-//! Following a training in progress: a session opened on a run folder's latest checkpoint
+//! Following a training in progress: a stage opened on a run folder's latest checkpoint
 //! notices when the trainer replaces the checkpoint or appends to the learning curve and
 //! loads the new ones in place (the character keeps moving; the new policy takes over at the
 //! next step). The trainer writes checkpoints atomically (a temporary file, then a rename),
@@ -10,7 +10,7 @@ use std::time::SystemTime;
 
 use playback::run::check_fits;
 
-use super::{Driver, Session};
+use super::{Driver, Stage};
 use crate::error::Result;
 use crate::source::{Source, read_metrics};
 
@@ -49,7 +49,7 @@ fn ends_with_newline(path: &Path) -> bool {
     f.seek(SeekFrom::End(-1)).is_ok() && f.read_exact(&mut last).is_ok() && last[0] == b'\n'
 }
 
-/// What [`Session::follow`] found.
+/// What [`Stage::follow`] found.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Followed {
     /// A newer checkpoint was loaded.
@@ -58,7 +58,7 @@ pub struct Followed {
     pub metrics: bool,
 }
 
-/// The files a following session watches, as last seen.
+/// The files a following stage watches, as last seen.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub(super) struct Watch {
     pub(super) checkpoint: Option<Stamp>,
@@ -66,7 +66,7 @@ pub(super) struct Watch {
 }
 
 impl Watch {
-    /// The files of `source` as they are now (what a session opened on it has loaded).
+    /// The files of `source` as they are now (what a stage opened on it has loaded).
     pub(super) fn of(source: &Source) -> Self {
         match source {
             Source::Run {
@@ -81,7 +81,7 @@ impl Watch {
     }
 }
 
-impl Session {
+impl Stage {
     /// Whether it follows its run: opened on a run folder (or its
     /// `latest.safetensors`), whose latest checkpoint the trainer replaces as it trains.
     pub fn follows_training(&self) -> bool {
@@ -177,7 +177,7 @@ mod tests {
         let Some(dir) = copy_study_row("run", "replaced") else {
             return;
         };
-        let mut s = Session::open(&dir, None).unwrap_or_else(|e| panic!("{e}"));
+        let mut s = Stage::open(&dir, None).unwrap_or_else(|e| panic!("{e}"));
         assert!(s.follows_training());
         // The first check takes the files as they are.
         s.follow().unwrap_or_else(|e| panic!("{e}"));

@@ -61,7 +61,7 @@ enum Driver {
 }
 
 /// One character being simulated (or played back).
-pub struct Session {
+pub struct Stage {
     /// What was opened.
     pub source: Source,
     /// The environment (character with the run's overrides, clip, rates, reward).
@@ -87,7 +87,7 @@ pub struct Session {
     /// A problem reading the learning curve, shown beside it.
     pub metrics_problem: Option<String>,
     rng: Pcg64Mcg,
-    /// The run folder's files as last seen by [`Session::follow`].
+    /// The run folder's files as last seen by [`Stage::follow`].
     watch: follow::Watch,
 }
 
@@ -99,7 +99,7 @@ fn viewing_model(mut spec: runspec::EnvSpec) -> Result<(EnvModel, std::path::Pat
     Ok((spec.build_model()?, spec.motion.file))
 }
 
-impl Session {
+impl Stage {
     /// Opens a run folder, a checkpoint or a clip (see [`Source::from_path`]).
     pub fn open(path: &Path, character: Option<&Path>) -> Result<Self> {
         let mut source = Source::from_path(path)?;
@@ -109,7 +109,7 @@ impl Session {
         Self::from_source(source)
     }
 
-    /// Builds the session for `source`.
+    /// Builds the stage for `source`.
     pub fn from_source(source: Source) -> Result<Self> {
         let ((model, clip_path), driver, metrics, metrics_problem) = match &source {
             Source::Run {
@@ -212,7 +212,7 @@ impl Session {
     }
 
     /// One control step (physics at the trained rate inside). After a fall the character
-    /// stays down until [`Session::reset`].
+    /// stays down until [`Stage::reset`].
     pub fn step(&mut self) {
         if self.last_done != Done::Running {
             return;
