@@ -407,7 +407,11 @@ mod tests {
     #[test]
     fn thread_cpu_time_counts_work_and_not_sleep() {
         let Some(a) = thread_cpu_secs() else {
-            return; // not Linux
+            println!(
+                "SKIP thread_cpu_time_counts_work_and_not_sleep: no /proc/thread-self/schedstat \
+                 (not Linux): the fuzzer times inputs by the wall-clock here"
+            );
+            return;
         };
         std::thread::sleep(std::time::Duration::from_millis(300));
         let b = thread_cpu_secs().unwrap_or(a);
