@@ -101,7 +101,7 @@ train_seed() {
       echo "study: data/study/run is not there yet: run_paper keeps the max_minutes of data/runs/run_paper.toml" >&2
     fi
   fi
-  if [ -f "$dir/state/trainer.json" ]; then
+  if [ -f "$dir/state/agent.pt" ]; then
     "$trainer" --resume "$dir"
   else
     # Stopped before its first save (iteration 10), or new: start it (again).

@@ -46,12 +46,12 @@ main() {
     local name=suite_$skill
     local dir=$runs/$name
     echo "== suite: skill $i of ${#skills[@]}: $skill (data/runs/suite/$skill.toml -> $dir)"
-    if [ ! -e "$dir" ] && [ -f "runs-in-progress/$name/state/trainer.json" ]; then
+    if [ ! -e "$dir" ] && [ -f "runs-in-progress/$name/state/agent.pt" ]; then
       echo "suite: continuing runs-in-progress/$name in $dir"
       cp -r "runs-in-progress/$name" "$dir"
       sed -i "s|^runs_dir = .*|runs_dir = \"$runs\"|" "$dir/config.toml"
     fi
-    if [ -f "$dir/state/trainer.json" ]; then
+    if [ -f "$dir/state/agent.pt" ]; then
       "$trainer" --resume "$dir"
     else
       rm -rf "$dir"

@@ -462,13 +462,15 @@ impl Env for Poisoned {
         self.steps += 1;
         if self.steps == self.at {
             ends[3] = self.end;
-            if self.obs {
-                self.toy.obs[2 * 3] = f32::NAN;
-            } else {
-                rewards[3] = f32::INFINITY;
-            }
-            if self.end == StepEnd::Discard {
-                self.toy.reset(3);
+            match (self.obs, self.end) {
+                // A discarded step: the environment resets, so the NaN is in the final
+                // observation, which a discarded episode never bootstraps from.
+                (true, StepEnd::Discard) => {
+                    self.toy.final_obs[2 * 3] = f32::NAN;
+                    self.toy.reset(3);
+                }
+                (true, _) => self.toy.obs[2 * 3] = f32::NAN,
+                (false, _) => rewards[3] = f32::INFINITY,
             }
         }
     }
@@ -505,8 +507,8 @@ fn a_nan_observation_reward_or_loss_stops_the_update_and_names_itself() {
         err.contains("the reward of environment 3 (inf) is not finite (rollout step 5)"),
         "{err}"
     );
-    // A discarded step (an exploded episode, reset) is left to the environment's own
-    // bookkeeping: nothing to stop.
+    // A discarded step (an exploded episode, reset): its reward and final observation are
+    // never learnt from, so they stop nothing.
     assert!(collect(true, StepEnd::Discard).is_ok());
     assert!(collect(false, StepEnd::Discard).is_ok());
     // Losses: a NaN value target makes the critic loss NaN, a NaN old log-probability the

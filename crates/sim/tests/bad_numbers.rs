@@ -68,12 +68,15 @@ fn non_finite_and_huge_actions_end_the_episode_as_invalid_and_the_env_carries_on
             action[..bad].fill(value);
             let (done, steps) = run_until_done(&mut env, &action, &mut obs, 60);
             if value.is_finite() {
-                // 1e30 is a target no joint can reach: the simulation explodes (Invalid) or
-                // the character falls.
-                assert!(
-                    matches!(done, Done::Invalid | Done::Fail),
-                    "{what} in {bad} dimension(s): the episode went on ({done:?} after {steps} steps)"
-                );
+                // 1e30 is a target no joint can reach (measured): in one dimension the
+                // character falls after 50 steps, in all 36 the simulation explodes at the
+                // first (Invalid).
+                let want = if bad == 1 {
+                    (Done::Fail, 50)
+                } else {
+                    (Done::Invalid, 1)
+                };
+                assert_eq!((done, steps), want, "{what} in {bad} dimension(s)");
             } else {
                 // A non-finite action never reaches the physics: the first step ends the
                 // episode as Invalid (ImitationEnv::step).

@@ -301,9 +301,9 @@ pub fn check_run_name(name: &str) -> Result<()> {
         && !name.chars().any(char::is_control);
     anyhow::ensure!(
         plain,
-        "`train.name` = {name:?}: expected a plain folder name (letters, digits, '_', '-', '.'; \
-         no '/', '\\', '..' or absolute path): the run folder is <runs_dir>/<name>, and a path \
-         there would write outside runs_dir"
+        "`train.name` = {name:?}: expected a plain folder name (not empty, not '.' or '..', no \
+         '/', '\\' or control character, so no absolute path): the run folder is \
+         <runs_dir>/<name>, and a path there would write outside runs_dir"
     );
     Ok(())
 }

@@ -13,8 +13,8 @@
 //!   or `perturb`s its training state (nudges its actor learning rate, so that the next
 //!   checksum comparison differs), or hands the learner a NaN observation (`nan_obs`: the
 //!   first observation of its first environment, at the iteration's first rollout step), or
-//!   fills the disk (`disk_full`: every later write of the process fails with `ENOSPC`,
-//!   atomic_write's injected full disk).
+//!   fills the disk (`disk_full`: every later write of the trainer's main thread, which
+//!   writes the run folder, fails with `ENOSPC`: atomic_write's injected full disk).
 
 #[cfg(feature = "test-hooks")]
 pub use hooks::*;

@@ -68,6 +68,22 @@ fn a_full_disk_stops_the_run_with_a_clear_error_and_keeps_the_last_checkpoint() 
     while f.write_all(&[0u8]).is_ok() {}
     drop(f);
     let out = child.wait_with_output().unwrap();
+    // Space again once the filler goes: the checks, then the resume.
+    stopped_by_a_full_disk_then_resumed(out, &run, iterations, || {
+        std::fs::remove_file(&filler).unwrap();
+    });
+    drop(_mount);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The checks after a run stopped by a full disk, then `free` (space again) and the
+/// resume: it finishes with every metrics line in order.
+fn stopped_by_a_full_disk_then_resumed(
+    out: std::process::Output,
+    run: &std::path::Path,
+    iterations: u64,
+    free: impl FnOnce(),
+) {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "the run went on with a full disk");
     println!("full disk: {}", stderr.trim());
@@ -82,44 +98,7 @@ fn a_full_disk_stops_the_run_with_a_clear_error_and_keeps_the_last_checkpoint() 
     // The last good checkpoint and state load.
     let ck = policy::Checkpoint::load(&run.join("checkpoints/latest.safetensors")).unwrap();
     assert!(ck.iteration >= 10, "latest is iteration {}", ck.iteration);
-    // Space again: the run resumes and finishes, its metrics whole and in order.
-    std::fs::remove_file(&filler).unwrap();
-    let (ok, stdout, stderr) = common::trainer(&["--resume", run.to_str().unwrap()]);
-    assert!(ok, "{stdout}\n{stderr}");
-    let text = std::fs::read_to_string(run.join("metrics.jsonl")).unwrap();
-    let iters: Vec<u64> = text
-        .lines()
-        .map(|l| {
-            serde_json::from_str::<serde_json::Value>(l).unwrap_or_else(|e| panic!("{l:?}: {e}"))
-                ["iteration"]
-                .as_u64()
-                .unwrap()
-        })
-        .collect();
-    assert_eq!(iters, (1..=iterations).collect::<Vec<_>>());
-    drop(_mount);
-    let _ = std::fs::remove_dir_all(&dir);
-}
-
-/// The checks after a run stopped by a full disk, and the resume once it is not full.
-fn stopped_by_a_full_disk_then_resumed(
-    out: std::process::Output,
-    run: &std::path::Path,
-    iterations: u64,
-) {
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "the run went on with a full disk");
-    println!("full disk: {}", stderr.trim());
-    assert!(
-        stderr.contains("No space left on device"),
-        "the error does not say the disk is full: {stderr}"
-    );
-    assert!(
-        stderr.contains(&run.display().to_string()),
-        "the error does not name the file in the run folder: {stderr}"
-    );
-    let ck = policy::Checkpoint::load(&run.join("checkpoints/latest.safetensors")).unwrap();
-    assert!(ck.iteration >= 10, "latest is iteration {}", ck.iteration);
+    free();
     let (ok, stdout, stderr) = common::trainer(&["--resume", run.to_str().unwrap()]);
     assert!(ok, "{stdout}\n{stderr}");
     let text = std::fs::read_to_string(run.join("metrics.jsonl")).unwrap();
@@ -155,6 +134,16 @@ fn an_injected_full_disk_stops_the_run_with_a_clear_error_and_the_resume_finishe
         .lines()
         .count();
     assert_eq!(lines, 12, "every metrics line before the full disk is kept");
-    stopped_by_a_full_disk_then_resumed(out, &run, iterations);
+    // The write that failed is iteration 13's metrics line, and it left nothing torn.
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(
+        err.contains(&format!(
+            "cannot write {}",
+            run.join("metrics.jsonl").display()
+        )),
+        "{err}"
+    );
+    stopped_by_a_full_disk_then_resumed(out, &run, iterations, || {});
+    assert!(!run.join("metrics.bad.jsonl").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

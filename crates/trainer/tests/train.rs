@@ -499,6 +499,58 @@ fn a_nan_observation_stops_training_and_the_resume_goes_on_from_the_last_good_sa
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+#[test]
+fn a_folder_with_progress_but_no_state_is_never_overwritten() {
+    let Some((dir, _)) = smoke("no_state", 96) else {
+        return;
+    };
+    // A shipped study row: config.toml, metrics.jsonl and checkpoints, no state/.
+    let shipped = repo().join("data/study/walk");
+    let run = dir.join("walk");
+    std::fs::create_dir_all(run.join("checkpoints")).unwrap();
+    for f in [
+        "config.toml",
+        "metrics.jsonl",
+        "checkpoints/latest.safetensors",
+    ] {
+        std::fs::copy(shipped.join(f), run.join(f)).unwrap();
+    }
+    let before = std::fs::read(run.join("metrics.jsonl")).unwrap();
+    let (ok, out, err) = trainer(&["--resume", run.to_str().unwrap()]);
+    assert!(
+        !ok && err.contains("no saved state to resume from") && err.contains("left as it is"),
+        "{out}{err}"
+    );
+    assert_eq!(std::fs::read(run.join("metrics.jsonl")).unwrap(), before);
+    assert!(run.join("checkpoints/latest.safetensors").is_file());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_start_that_failed_before_its_first_save_can_be_started_again() {
+    let Some((dir, cfg)) = smoke("failed_start", 96) else {
+        return;
+    };
+    let cfg = cfg.to_str().unwrap();
+    let run = dir.join("runs/smoke");
+    // Without a GPU, `ppo.device = "cuda"` fails once the folder and its config.toml are
+    // written (the agent comes after them).
+    if !tch::Cuda::is_available() {
+        let (ok, _, err) = trainer(&[cfg, "--set", "ppo.device=\"cuda\""]);
+        assert!(!ok, "{err}");
+        assert!(run.join("config.toml").is_file(), "the folder comes first");
+        // Fixed, the same run.toml starts afresh in that folder, saying so.
+        let (ok, out, err) = trainer(&[cfg]);
+        assert!(ok && out.contains("starting afresh"), "{out}{err}");
+        assert_eq!(metrics(&run).len(), 2);
+    } else {
+        println!(
+            "SKIP a_start_that_failed_before_its_first_save_can_be_started_again: a GPU is there"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// The study's rows as shipped under data/study (docs/STUDY.md).
 const STUDY_ROWS: [&str; 6] = [
     "walk",

@@ -112,12 +112,20 @@ pub fn run(args: &Args) -> Result<()> {
     } else {
         println!("checkpoint         {}", ck_path.display());
         println!("episodes           {}", report.episodes);
-        println!(
-            "normalized return  {:.4}  (mean return {:.1} of {:.0})",
-            report.normalized_return,
-            report.mean_return,
-            test.episode_secs * model.sim.control_hz
-        );
+        if model.clip.loop_mode() == motion::LoopMode::Wrap {
+            println!(
+                "normalized return  {:.4}  (mean return {:.1} of {:.0})",
+                report.normalized_return,
+                report.mean_return,
+                test.episode_secs * model.sim.control_hz
+            );
+        } else {
+            println!(
+                "normalized return  {:.4}  (mean return {:.1}; the clip does not loop: the \
+                 return over the steps each episode could last)",
+                report.normalized_return, report.mean_return
+            );
+        }
         println!(
             "episode length     {:.1} control steps",
             report.episode_len_mean

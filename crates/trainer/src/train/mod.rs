@@ -88,6 +88,11 @@ fn run_on(
     overrides: &[String],
 ) -> Result<()> {
     let (cfg, dir, resuming) = open_run(config_path, resume, overrides, comm.is_root())?;
+    // Rank 0 alone decides whether this is a resume (it looked at the folder): every rank
+    // takes its answer, so that all of them restore the saved state or none does.
+    let mut answer = vec![u8::from(resuming)];
+    comm.broadcast_bytes(&mut answer);
+    let resuming = answer.first() == Some(&1);
     let mut t = Trainer::new(cfg, dir, resuming, comm)?;
     let stop = stop_flag()?;
     let bar = progress_bar(&t);

@@ -20,11 +20,12 @@ pub fn prepare_folder(cfg: &RunConfig, dir: &RunFolder, iteration: u64) -> Resul
         std::fs::create_dir_all(&d).with_context(|| format!("creating {}", d.display()))?;
     }
     let stored = portable(cfg, &dir.root)?;
+    // Temporaries of a killed write (a start over included) go first.
+    remove_stale_temporaries(dir)?;
     if iteration == 0 {
         atomic_write::write(&dir.config(), config_text(&stored)?.as_bytes())?;
         atomic_write::write(&dir.metrics(), b"")?;
     } else {
-        remove_stale_temporaries(dir)?;
         cut_metrics_back(dir, iteration)?;
     }
     std::fs::OpenOptions::new()

@@ -57,8 +57,8 @@ mod tests {
                     .collect()
             });
             assert!(
-                names.len() <= n && names.iter().all(|t| t.starts_with("env-")),
-                "{names:?}"
+                names.len() == n && names.iter().all(|t| t.starts_with("env-")),
+                "{n} threads asked for, the work ran on {names:?}"
             );
         }
     }
