@@ -199,7 +199,7 @@ impl RunConfig {
     pub fn validate(&self) -> Result<()> {
         let t = &self.train;
         if let Some(name) = &t.name {
-            check_run_name(name)?;
+            crate::run_name::check(name)?;
         }
         anyhow::ensure!(t.num_envs > 0, "`train.num_envs` must be at least 1");
         anyhow::ensure!(
@@ -288,24 +288,6 @@ impl RunConfig {
         }
         Ok(format!("{h:016x}"))
     }
-}
-
-/// Checks that `name` (`[train] name`) is a plain folder name, so that the run folder
-/// `<runs_dir>/<name>` lies inside `runs_dir`: not empty, no path separator, not `.` or `..`,
-/// no control character.
-pub fn check_run_name(name: &str) -> Result<()> {
-    let plain = !name.is_empty()
-        && name != "."
-        && name != ".."
-        && !name.contains(['/', '\\'])
-        && !name.chars().any(char::is_control);
-    anyhow::ensure!(
-        plain,
-        "`train.name` = {name:?}: expected a plain folder name (not empty, not '.' or '..', no \
-         '/', '\\' or control character, so no absolute path): the run folder is \
-         <runs_dir>/<name>, and a path there would write outside runs_dir"
-    );
-    Ok(())
 }
 
 #[cfg(test)]

@@ -6,6 +6,7 @@ mod cluster;
 mod commands;
 mod config;
 mod paths;
+mod run_name;
 mod test_hooks;
 mod train;
 
