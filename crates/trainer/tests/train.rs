@@ -599,8 +599,11 @@ fn shipped_folders_evaluate(dir: &str, names: &[&str]) -> Vec<String> {
         );
         // Its clip must be there (the DeepMimic clips come from scripts/setup-data.sh).
         let text = std::fs::read_to_string(path.join("config.toml")).unwrap();
+        // The run's name: the row's, a seed of it (`scripts/study.sh` trains ROW_sN) or the
+        // suite's skill (suite_SKILL).
         assert!(
             text.contains(&format!("name = \"{row}\""))
+                || text.contains(&format!("name = \"{row}_s"))
                 || text.contains(&format!("name = \"suite_{row}\"")),
             "{row}: {text}"
         );
