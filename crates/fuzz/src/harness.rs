@@ -359,6 +359,33 @@ pub fn thread_cpu_secs() -> Option<f64> {
     Some(ns as f64 * 1e-9)
 }
 
+/// What a short-mode test requires of one reader's report: more than 100 inputs, some
+/// accepted and some rejected, and no finding; `Err` lists the findings with their inputs
+/// (the first 300 characters).
+pub fn check_report(r: &Report) -> Result<(), String> {
+    if !(r.cases > 100 && r.accepted > 0 && r.rejected > 0) {
+        return Err(format!(
+            "{}: {} inputs, {} accepted, {} rejected",
+            r.reader, r.cases, r.accepted, r.rejected
+        ));
+    }
+    if r.findings.is_empty() {
+        return Ok(());
+    }
+    let shown: Vec<String> = r
+        .findings
+        .iter()
+        .map(|f| {
+            let input: String = String::from_utf8_lossy(&f.input)
+                .chars()
+                .take(300)
+                .collect();
+            format!("{:?}: {}\n  input: {input:?}", f.kind, f.detail)
+        })
+        .collect();
+    Err(format!("{}: findings:\n{}", r.reader, shown.join("\n")))
+}
+
 /// One line per report: cases, accepted, rejected, problems, slowest input, peak memory.
 pub fn table(reports: &[Report]) -> String {
     let mut s = String::from(

@@ -13,7 +13,9 @@ pub mod mutate;
 pub mod targets;
 
 pub use alloc::CountingAlloc;
-pub use harness::{Budget, Finding, FindingKind, Report, SILENT, Target, fuzz, non_finite, table};
+pub use harness::{
+    Budget, Finding, FindingKind, Report, SILENT, Target, check_report, fuzz, non_finite, table,
+};
 pub use mutate::Mutator;
 
 /// Seconds per reader of the short mode: `FUZZ_SECS` when set to a number, else 8 (CI).

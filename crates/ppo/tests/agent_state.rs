@@ -124,12 +124,8 @@ fn fuzz_agent_state() {
     };
     let r = fuzz::fuzz(&target, budget, 1, None, &|_| {});
     println!("{}", fuzz::table(std::slice::from_ref(&r)));
-    assert!(r.cases > 100 && r.accepted > 0 && r.rejected > 0, "{r:?}");
-    let bad: Vec<String> = r
-        .findings
-        .iter()
-        .map(|f| format!("{:?}: {}", f.kind, f.detail))
-        .collect();
-    assert!(bad.is_empty(), "findings:\n{}", bad.join("\n"));
+    if let Err(e) = fuzz::check_report(&r) {
+        panic!("{e}");
+    }
     let _ = std::fs::remove_dir_all(&d);
 }

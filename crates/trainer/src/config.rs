@@ -372,18 +372,8 @@ mod fuzz_tests {
         };
         let r = fuzz::fuzz(&target, budget, 1, None, &|_| {});
         println!("{}", fuzz::table(std::slice::from_ref(&r)));
-        assert!(r.cases > 100 && r.accepted > 0 && r.rejected > 0, "{r:?}");
-        let bad: Vec<String> = r
-            .findings
-            .iter()
-            .map(|f| {
-                let shown: String = String::from_utf8_lossy(&f.input)
-                    .chars()
-                    .take(300)
-                    .collect();
-                format!("{:?}: {}\n  input: {shown:?}", f.kind, f.detail)
-            })
-            .collect();
-        assert!(bad.is_empty(), "findings:\n{}", bad.join("\n"));
+        if let Err(e) = fuzz::check_report(&r) {
+            panic!("{e}");
+        }
     }
 }

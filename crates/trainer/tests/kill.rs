@@ -186,19 +186,7 @@ fn twenty_hard_kills_lose_at_most_one_save_interval_and_the_run_finishes() {
     assert_eq!(resumes, 19);
     assert!(starts_over >= 1, "no resume started over");
     // Now let it finish: the 20th resume.
-    let out = Command::new(env!("CARGO_BIN_EXE_trainer"))
-        .args(["--resume", run.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    check_files(&run);
-    assert_eq!(metric_iterations(&run).len() as u64, iterations);
-    let ck = policy::Checkpoint::load(&run.join("checkpoints/latest.safetensors")).unwrap();
-    assert_eq!(ck.iteration, iterations);
+    resume_to_the_end(&run, iterations);
     let leftovers: Vec<_> = std::fs::read_dir(run.join("checkpoints"))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -296,6 +284,13 @@ fn sighup_saves_exits_0_and_the_resume_finishes_the_run() {
     let Some((run, dir)) = stopped_by("HUP", "sighup", iterations) else {
         return;
     };
+    resume_to_the_end(&run, iterations);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `--resume` of `run` finishes it: exit 0, every file parses, `iterations` metrics lines in
+/// order, and the latest checkpoint is the last iteration.
+fn resume_to_the_end(run: &Path, iterations: u64) {
     let out = Command::new(env!("CARGO_BIN_EXE_trainer"))
         .args(["--resume", run.to_str().unwrap()])
         .output()
@@ -305,9 +300,8 @@ fn sighup_saves_exits_0_and_the_resume_finishes_the_run() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    check_files(&run);
-    assert_eq!(metric_iterations(&run).len() as u64, iterations);
+    check_files(run);
+    assert_eq!(metric_iterations(run).len() as u64, iterations);
     let ck = policy::Checkpoint::load(&run.join("checkpoints/latest.safetensors")).unwrap();
     assert_eq!(ck.iteration, iterations);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
