@@ -425,3 +425,63 @@ fn the_push_test_finds_a_force_in_each_direction() {
     assert_eq!(report["push_secs"].as_f64(), Some(0.2));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn plot_draws_the_median_over_seeds_of_a_shipped_row() {
+    // A shipped row as scripts/study-ship.sh lays it out: the median seed at the top, the
+    // others in seeds/N/. Seed 1 tests 0.2 then 0.6, seed 2 0.4 then 0.8, seed 3 0.0 then
+    // 0.9 (at 1 M and 2 M samples): the median is seed 2's 0.4 and then 0.8.
+    let dir = std::env::temp_dir().join(format!("dm_plot_seeds_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let row = dir.join("run");
+    let write = |folder: &std::path::Path, seed: u32, nrs: [f64; 2]| {
+        std::fs::create_dir_all(folder).unwrap();
+        std::fs::write(
+            folder.join("config.toml"),
+            format!("[train]\nseed = {seed}\n"),
+        )
+        .unwrap();
+        let lines: Vec<String> = nrs
+            .iter()
+            .enumerate()
+            .map(|(k, nr)| {
+                format!(
+                    r#"{{"iteration":{},"samples":{},"wall_secs":1.0,"tested":true,"normalized_return":{nr}}}"#,
+                    k + 1,
+                    (k + 1) * 1_000_000
+                )
+            })
+            .collect();
+        std::fs::write(folder.join("metrics.jsonl"), lines.join("\n") + "\n").unwrap();
+    };
+    write(&row, 2, [0.4, 0.8]);
+    write(&row.join("seeds/1"), 1, [0.2, 0.6]);
+    write(&row.join("seeds/3"), 3, [0.0, 0.9]);
+    let png = dir.join("curve.png");
+    let (ok, stdout, stderr) = trainer(&[
+        "plot",
+        row.to_str().unwrap(),
+        "--bar",
+        "0.5",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(
+        stdout.contains("3 seeds, median test NR 0.800 at 2.00 M samples"),
+        "{stdout}"
+    );
+    // 1100 × 620, 8-bit RGB (colour type 2), not interlaced: the IHDR fields.
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[16..24], &[0, 0, 4, 76, 0, 0, 2, 108]);
+    assert_eq!((bytes[24], bytes[25], bytes[28]), (8, 2, 0));
+    // The median line is drawn in (200, 40, 40) and the bar in (40, 90, 200).
+    let img = image::load_from_memory(&bytes).unwrap().to_rgb8();
+    let count = |c: [u8; 3]| img.pixels().filter(|p| p.0 == c).count();
+    assert!(count([200, 40, 40]) > 200, "no median drawn");
+    assert!(count([40, 90, 200]) > 200, "no bar drawn");
+    // A bar outside [0, 1] is refused.
+    let (ok, _, stderr) = trainer(&["plot", row.to_str().unwrap(), "--bar", "1.5"]);
+    assert!(!ok && stderr.contains("between 0 and 1"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

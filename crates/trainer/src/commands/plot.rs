@@ -1,8 +1,13 @@
 //! `trainer plot runs/<name> --out curve.png`: the learning curve from metrics.jsonl —
 //! normalized (test) return and mean training episode length, against samples and against
-//! wall-clock minutes — drawn with plotters and written as a PNG.
+//! wall-clock minutes — drawn with plotters and written as a PNG. Given several runs, or a
+//! shipped study folder with its other seeds in `seeds/N/`, it draws the curve over the
+//! seeds instead (`seeds.rs`).
 
-use std::path::PathBuf;
+mod band;
+mod seeds;
+
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, Result};
 use image::ImageEncoder as _;
@@ -11,11 +16,17 @@ use plotters::prelude::*;
 /// Arguments of `trainer plot`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The run folder (with metrics.jsonl).
-    pub run: PathBuf,
+    /// The run folder (with metrics.jsonl); several folders are seeds of one row, drawn as
+    /// their median and band. A folder with `seeds/N/metrics.jsonl` (a shipped study row)
+    /// brings its seeds along.
+    #[arg(required = true, value_name = "RUN")]
+    pub runs: Vec<PathBuf>,
     /// Output PNG file.
     #[arg(long, default_value = "curve.png")]
     pub out: PathBuf,
+    /// Seeds' curve: a dashed line at this normalized return (the row's bar).
+    #[arg(long, value_name = "NR")]
+    pub bar: Option<f64>,
 }
 
 /// The image's size (px).
@@ -23,7 +34,7 @@ const WIDTH_PX: u32 = 1100;
 const HEIGHT_PX: u32 = 760;
 
 /// The font family the labels use (registered from egui's Ubuntu Light).
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 
 /// The curves' colour and the test points' marker radius (px).
 const CURVE: RGBColor = RGBColor(200, 40, 40);
@@ -33,7 +44,7 @@ const MAX_MARKED_POINTS: usize = 200;
 
 /// A plotters error (generic over the backend, so not an `std::error::Error` anyhow can
 /// wrap with `?`) as an error of `trainer plot`.
-fn drawing(e: impl std::fmt::Display) -> anyhow::Error {
+pub(crate) fn drawing(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow::anyhow!("plot: {e}")
 }
 
@@ -172,16 +183,129 @@ fn render(c: &Curves, run_name: &str) -> Result<Vec<u8>> {
     Ok(px)
 }
 
-/// Runs `trainer plot`.
-pub fn run(args: &Args) -> Result<()> {
-    let folder = runspec::RunFolder::new(&args.run);
-    let path = folder.metrics();
+/// A run's metrics rows (unreadable lines skipped with a note).
+fn read_rows(run: &Path) -> Result<Vec<runspec::MetricsRow>> {
+    let path = runspec::RunFolder::new(run).metrics();
     let text =
         std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
     let (rows, problem) = runspec::parse_metrics(&text, &path.display().to_string());
     if let Some(p) = problem {
         eprintln!("trainer plot: skipping unreadable lines, the first: {p}");
     }
+    Ok(rows)
+}
+
+/// A folder's last path component (the run's name).
+fn folder_name(run: &Path) -> String {
+    run.file_name().map_or_else(
+        || run.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
+}
+
+/// The seed folders of a shipped study row (`RUN/seeds/N/` with a metrics.jsonl), by
+/// ascending N.
+fn seed_folders(run: &Path) -> Result<Vec<PathBuf>> {
+    let dir = run.join("seeds");
+    if !dir.is_dir() {
+        return Ok(Vec::new());
+    }
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(&dir).with_context(|| format!("reading {}", dir.display()))? {
+        let p = e
+            .with_context(|| format!("reading {}", dir.display()))?
+            .path();
+        if runspec::RunFolder::new(&p).metrics().is_file() {
+            out.push(p);
+        }
+    }
+    out.sort_by_key(|p| {
+        let name = folder_name(p);
+        (name.parse::<u64>().unwrap_or(u64::MAX), name)
+    });
+    Ok(out)
+}
+
+/// A run's label among seeds: "seed N" from its config.toml's `train.seed`, else its name.
+fn seed_label(run: &Path) -> String {
+    let seed = std::fs::read_to_string(runspec::RunFolder::new(run).config())
+        .ok()
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .and_then(|t| t.get("train")?.get("seed")?.as_integer());
+    seed.map_or_else(|| folder_name(run), |s| format!("seed {s}"))
+}
+
+/// Runs `trainer plot`.
+pub fn run(args: &Args) -> Result<()> {
+    // (folder, whether it is a shipped row's own seed among its seeds/N/).
+    let mut runs = Vec::new();
+    for r in &args.runs {
+        let seeds = seed_folders(r)?;
+        runs.push((r.clone(), !seeds.is_empty()));
+        runs.extend(seeds.into_iter().map(|s| (s, false)));
+    }
+    if let Some(b) = args.bar {
+        anyhow::ensure!(
+            b.is_finite() && (0.0..=1.0).contains(&b),
+            "--bar {b}: a normalized return is between 0 and 1"
+        );
+    }
+    match runs.as_slice() {
+        [(one, _)] => run_one(one, &args.out),
+        _ => run_seeds(&runs, &args.runs[0], args.bar, &args.out),
+    }
+}
+
+/// The curve over seeds.
+fn run_seeds(runs: &[(PathBuf, bool)], named: &Path, bar: Option<f64>, out: &Path) -> Result<()> {
+    let mut curves = Vec::new();
+    for (r, shipped) in runs {
+        let points: Vec<(f64, f64)> = read_rows(r)?
+            .iter()
+            .filter(|row| row.tested)
+            .filter_map(|row| Some((row.samples as f64 / 1e6, row.normalized_return?)))
+            .collect();
+        anyhow::ensure!(!points.is_empty(), "{}: no test logged yet", r.display());
+        let mut label = seed_label(r);
+        if *shipped {
+            label.push_str(" shipped");
+        }
+        curves.push(seeds::SeedCurve { label, points });
+    }
+    curves.sort_by_key(|c| natural_key(&c.label));
+    let (px, band) = seeds::render(&folder_name(named), &curves, bar)?;
+    write_png(&px, seeds::WIDTH_PX, seeds::HEIGHT_PX, out)?;
+    let last = band.last().map_or(0.0, |p| p.median);
+    println!(
+        "plot: {} ({} seeds, median test NR {last:.3} at {:.2} M samples)",
+        out.display(),
+        curves.len(),
+        band.last().map_or(0.0, |p| p.x)
+    );
+    Ok(())
+}
+
+/// Orders "seed 10" after "seed 9": the label's digits as a number, then the label.
+fn natural_key(label: &str) -> (u64, String) {
+    let digits: String = label.chars().filter(char::is_ascii_digit).collect();
+    (digits.parse().unwrap_or(u64::MAX), label.to_owned())
+}
+
+/// Writes an RGB buffer as a PNG (8-bit RGB, not interlaced), atomically.
+fn write_png(px: &[u8], width: u32, height: u32, out: &Path) -> Result<()> {
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(px, width, height, image::ExtendedColorType::Rgb8)
+        .context("encoding the PNG")?;
+    atomic_write::write(out, &png)?;
+    Ok(())
+}
+
+/// One run's four panels.
+fn run_one(run: &Path, out: &Path) -> Result<()> {
+    let folder = runspec::RunFolder::new(run);
+    let path = folder.metrics();
+    let rows = read_rows(run)?;
     // Episode lengths are logged in control steps: seconds need the run's control rate.
     let control_hz = match runspec::EnvSpec::load_run_file(&folder.config()) {
         Ok(spec) => spec.sim.control_hz,
@@ -212,19 +336,11 @@ pub fn run(args: &Args) -> Result<()> {
         "{}: no iterations logged yet",
         path.display()
     );
-    let name = args.run.file_name().map_or_else(
-        || args.run.display().to_string(),
-        |n| n.to_string_lossy().into_owned(),
-    );
-    let px = render(&c, &name)?;
-    let mut png = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(&px, WIDTH_PX, HEIGHT_PX, image::ExtendedColorType::Rgb8)
-        .context("encoding the PNG")?;
-    atomic_write::write(&args.out, &png)?;
+    let px = render(&c, &folder_name(run))?;
+    write_png(&px, WIDTH_PX, HEIGHT_PX, out)?;
     println!(
         "plot: {} ({} test points, {} iterations)",
-        args.out.display(),
+        out.display(),
         c.nr_by_samples.len(),
         c.len_by_samples.len()
     );
