@@ -9,6 +9,11 @@ under data/:
   2. every trainer subcommand and flag they name is accepted: the subcommand is listed by
      `trainer --help` and the flag appears in its `--help`;
   3. every embedded picture (![...](file)) exists and is not empty;
+  4. every PNG under docs/ is 8-bit RGB or RGBA (no palette, no grey), not interlaced, and
+     holds a real picture: its image data inflates to exactly height x (1 + width x
+     channels) bytes of which at least 1% differ from the commonest byte (a single-colour
+     image 200 px wide or wider has under 0.7%, filtered or not; the shipped figures and
+     curves have 4-18%);
 and, over every .md, .rs and .toml file under README.md, ARCHITECTURE.md, docs/, data/,
 crates/ and runs-in-progress/: none of the lab-notebook wording ("session N", "this / last / next / earlier /
 previous / each session", numbered attempts).
@@ -17,8 +22,11 @@ Usage: scripts/check_docs.py TRAINER_BINARY
 Prints one line per problem (file:line: what) and exits 1 when there is any.
 """
 import re
+import struct
 import subprocess
 import sys
+import zlib
+from collections import Counter
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -59,6 +67,40 @@ def help_text(trainer: str, sub: str | None) -> str:
     return out.stdout
 
 
+def png_problem(path: Path) -> str | None:
+    """What is wrong with the PNG at `path` under check 4, or None."""
+    data = path.read_bytes()
+    if data[:8] != b"\x89PNG\r\n\x1a\n":
+        return "is not a PNG"
+    pos, header, idat = 8, None, []
+    while pos + 8 <= len(data):
+        length, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        body = data[pos + 8:pos + 8 + length]
+        if kind == b"IHDR":
+            header = struct.unpack(">IIBBBBB", body)
+        elif kind == b"IDAT":
+            idat.append(body)
+        pos += 12 + length
+    if header is None:
+        return "has no IHDR"
+    width, height, depth, colour, _, _, interlace = header
+    channels = {2: 3, 6: 4}.get(colour)
+    if channels is None or depth != 8:
+        return f"is colour type {colour} at {depth} bits, not 8-bit RGB (2) or RGBA (6)"
+    if interlace != 0:
+        return "is interlaced"
+    try:
+        raw = zlib.decompress(b"".join(idat))
+    except zlib.error as e:
+        return f"has image data that does not inflate ({e})"
+    if len(raw) != height * (1 + width * channels):
+        return f"inflates to {len(raw)} bytes, not {height} x (1 + {width} x {channels})"
+    commonest = max(Counter(raw).values())
+    if 1 - commonest / len(raw) < 0.01:
+        return f"holds no picture ({1 - commonest / len(raw):.2%} of its bytes differ from the commonest)"
+    return None
+
+
 def main() -> int:
     if len(sys.argv) != 2:
         print(__doc__.strip(), file=sys.stderr)
@@ -97,6 +139,11 @@ def main() -> int:
                     if not re.search(r"(?<![\w-])" + re.escape(flag) + r"(?![\w-])", helps[sub]):
                         where = f"trainer {sub}" if sub else "trainer"
                         problems.append(f"{rel}:{lineno}: `{where}` has no flag {flag}")
+
+    for png in sorted((ROOT / "docs").rglob("*.png")):
+        why = png_problem(png)
+        if why:
+            problems.append(f"{png.relative_to(ROOT)}: {why}")
 
     for root in WORDING_ROOTS:
         files = [root] if root.is_file() else [f for f in root.rglob("*") if f.suffix in (".md", ".rs", ".toml")]

@@ -16,6 +16,9 @@ Usage: scripts/study_table.py                  the tables from the shipped eval.
        scripts/study_table.py --check TRAINER  evaluates every shipped folder with TRAINER
                                                (`trainer eval DIR --json`), prints the tables
                                                and exits 0 only if every bar is met
+       scripts/study_table.py --bars           one line per Table 1 row and suite skill:
+                                               NAME FOLDER BAR (scripts/study-figures.sh
+                                               draws their learning curves)
 """
 import json
 import re
@@ -152,6 +155,12 @@ class Folder:
 def main():
     args = sys.argv[1:]
     trainer = None
+    if args == ["--bars"]:
+        for row, _, _, _, bar, _ in ROWS:
+            print(row, f"data/study/{row}", bar)
+        for skill, _, _, bar, _ in SUITE:
+            print(skill, f"data/suite/{skill}", bar)
+        return 0
     if args[:1] == ["--check"]:
         if len(args) != 2:
             print(__doc__.strip(), file=sys.stderr)

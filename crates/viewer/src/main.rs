@@ -36,6 +36,7 @@ enum GhostArg {
         \x20          viewer --motion data/motions/humanoid3d_walk.txt   (clip playback)\n\
         \x20          viewer --compare runs/walk runs/walk_paper\n\
         Headless:  viewer --headless runs/walk --out strip.png --every 0.5 --count 6\n\
+        \x20          viewer --headless runs/run --out grid.png --per-cycle 8 --cycles 2\n\
         \x20          viewer --headless --compare runs/a runs/b --view front --out cmp.png\n\
         \x20          viewer --headless runs/walk --frames-dir frames/ --every 0.0333 --count 150\n\
         \x20          viewer --headless runs/walk --video walk.mp4 --video-secs 10   (or walk.gif)\n\n\
@@ -74,8 +75,18 @@ struct Cli {
     #[arg(long, requires = "video", value_name = "FPS", default_value_t = 30.0)]
     video_fps: f64,
     /// Headless: snapshot times in seconds, comma-separated (default 0,0.5,1,1.5,2).
-    #[arg(long, conflicts_with = "every")]
+    #[arg(long, conflicts_with_all = ["every", "per_cycle"])]
     times: Option<String>,
+    /// Headless: N snapshots evenly spaced in clip phase over each whole cycle of the clip
+    /// (of the first run given), one grid row per cycle.
+    #[arg(long, value_name = "N", conflicts_with = "every")]
+    per_cycle: Option<usize>,
+    /// Headless: how many cycles with --per-cycle.
+    #[arg(long, value_name = "K", requires = "per_cycle", default_value_t = 1)]
+    cycles: usize,
+    /// Headless: snapshots per grid row (default: --per-cycle's N, else all in one row).
+    #[arg(long, value_name = "C", requires = "headless")]
+    columns: Option<usize>,
     /// Headless: a snapshot every SECS seconds (with --count).
     #[arg(long, requires = "count", value_name = "SECS")]
     every: Option<f64>,
@@ -100,6 +111,9 @@ struct Cli {
     /// Headless: no value-function inset.
     #[arg(long, requires = "headless")]
     no_value: bool,
+    /// Headless: no centre-of-mass disc and gait-width bracket (drawn in the front view).
+    #[arg(long, requires = "headless")]
+    no_marks: bool,
     /// Live: close after SECS seconds and print frame statistics (for scripted checks).
     #[arg(long, value_name = "SECS", conflicts_with = "headless")]
     exit_after: Option<f64>,
@@ -142,20 +156,32 @@ fn headless(cli: &Cli, mut stages: Vec<Stage>) -> Result<()> {
         (16..=8192).contains(&cli.width) && (16..=8192).contains(&cli.height),
         "--width and --height must be between 16 and 8192 pixels"
     );
-    let times = match (&cli.times, cli.every, cli.count) {
-        (Some(t), _, _) => figure::parse_times(t).map_err(|e| anyhow::anyhow!("--times: {e}"))?,
-        (None, Some(e), Some(n)) => {
+    let times = match (&cli.times, cli.every, cli.count, cli.per_cycle) {
+        (Some(t), ..) => figure::parse_times(t).map_err(|e| anyhow::anyhow!("--times: {e}"))?,
+        (None, Some(e), Some(n), _) => {
             anyhow::ensure!(e > 0.0 && n > 0, "--every must be > 0 and --count >= 1");
             figure::every(e, n)
         }
+        (None, None, _, Some(n)) => {
+            anyhow::ensure!(
+                (1..=64).contains(&n) && (1..=16).contains(&cli.cycles),
+                "--per-cycle takes 1 to 64 snapshots and --cycles 1 to 16"
+            );
+            let cycle_secs = stages.first().map_or(0.0, |s| s.model.clip.duration_secs());
+            figure::cycle_times(cycle_secs, n, cli.cycles)
+        }
         _ => FigureSpec::default().times_secs,
+    };
+    if let Some(c) = cli.columns {
+        anyhow::ensure!(c >= 1, "--columns must be at least 1");
+    }
+    let view = match cli.view {
+        ViewArg::Side => ViewPreset::Side,
+        ViewArg::Front => ViewPreset::Front,
     };
     let spec = FigureSpec {
         times_secs: times,
-        view: match cli.view {
-            ViewArg::Side => ViewPreset::Side,
-            ViewArg::Front => ViewPreset::Front,
-        },
+        view,
         size_px: [cli.width, cli.height],
         options: ViewOptions {
             ghost: cli.ghost.map_or(Ghost::Off, ghost),
@@ -163,6 +189,8 @@ fn headless(cli: &Cli, mut stages: Vec<Stage>) -> Result<()> {
         },
         start_phase: cli.phase,
         value_inset: !cli.no_value,
+        columns: cli.columns.or(cli.per_cycle),
+        marks: view == ViewPreset::Front && !cli.no_marks,
     };
     let gpu = Gpu::new()?;
     eprintln!(

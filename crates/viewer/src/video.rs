@@ -278,6 +278,7 @@ pub fn render_video(
     }
     let [w, h] = spec.figure.size_px;
     let rows = stages.len().max(1) as u32;
+    let range = crate::figure::inset_range(stages, &spec.figure, spec.secs);
     let mut cameras: Vec<OrbitCamera> = stages
         .iter_mut()
         .map(|s| {
@@ -296,7 +297,7 @@ pub fn render_video(
                 s.step();
             }
             camera.follow_root(s.root_m());
-            let img = match snapshot(ui, s, camera, &spec.figure) {
+            let img = match snapshot(ui, s, camera, &spec.figure, range, t) {
                 Ok(img) => img,
                 Err(e) => return Err(sink.abort(out, e)),
             };

@@ -241,3 +241,39 @@ fn headless_videos_are_a_gif_with_every_frame_and_an_mp4_ffprobe_reads() {
     assert!(names.iter().all(|n| !n.contains("partial")), "{names:?}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_front_view_grid_marks_the_centre_of_mass_and_the_gait_width_in_every_snapshot() {
+    // The jump-hop clip ships with the project. Its 1.983 s cycle in 3 poses over 2 cycles,
+    // 3 columns: a 2 x 3 grid of 160 x 180 px snapshots, each with the magenta centre-of-mass
+    // disc and the blue gait-width bracket drawn over it (marks.rs's colours).
+    let clip =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/motions/jump_hop.txt");
+    let gpu = Gpu::new().unwrap_or_else(|e| panic!("{e}"));
+    let mut ui = viewer::gpu::headless::OffscreenUi::new(gpu);
+    let mut stages = vec![viewer::Stage::open(&clip, None).unwrap()];
+    let cycle_secs = stages[0].model.clip.duration_secs();
+    let spec = viewer::figure::FigureSpec {
+        times_secs: viewer::figure::cycle_times(cycle_secs, 3, 2),
+        view: ViewPreset::Front,
+        size_px: [160, 180],
+        columns: Some(3),
+        marks: true,
+        ..viewer::figure::FigureSpec::default()
+    };
+    let grid = viewer::figure::render_strip(&mut ui, &mut stages, &spec).unwrap();
+    assert_eq!((grid.width(), grid.height()), (480, 360));
+    let com = viewer::figure::marks::COM_RGB;
+    let gait = viewer::figure::marks::GAIT_RGB;
+    for k in 0..6u32 {
+        let (x0, y0) = ((k % 3) * 160, (k / 3) * 180);
+        let count = |c: [u8; 3]| {
+            (y0..y0 + 180)
+                .flat_map(|y| (x0..x0 + 160).map(move |x| (x, y)))
+                .filter(|&(x, y)| grid.get_pixel(x, y).0[..3] == c)
+                .count()
+        };
+        assert!(count(com) > 20, "snapshot {k}: no centre-of-mass disc");
+        assert!(count(gait) > 20, "snapshot {k}: no gait-width bracket");
+    }
+}
