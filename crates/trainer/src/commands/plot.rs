@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, Result};
 use image::ImageEncoder as _;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 /// Arguments of `trainer plot`.
@@ -115,10 +116,21 @@ where
             )
             .map_err(drawing)?;
     }
+    legend(&mut chart, 15)
+}
+
+/// The legend of `chart`'s labelled series, boxed in its lower right corner.
+pub(crate) fn legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    font_px: u32,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::LowerRight)
-        .label_font((FONT, 15))
+        .label_font((FONT, font_px))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
@@ -126,11 +138,16 @@ where
     Ok(())
 }
 
+/// Registers the labels' font, egui's Ubuntu Light, under [`FONT`] (again is harmless: a
+/// second plot in one process replaces the same font).
+pub(crate) fn register_font() -> Result<()> {
+    plotters::style::register_font(FONT, FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT)
+        .map_err(|_| anyhow::anyhow!("plot: the built-in font did not load"))
+}
+
 /// The four panels as an RGB image (`WIDTH_PX` × `HEIGHT_PX`, 3 bytes per pixel).
 fn render(c: &Curves, run_name: &str) -> Result<Vec<u8>> {
-    // Registering twice (a second plot in one process) replaces the same font.
-    plotters::style::register_font(FONT, FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT)
-        .map_err(|_| anyhow::anyhow!("plot: the built-in font did not load"))?;
+    register_font()?;
     let mut px = vec![255u8; (WIDTH_PX * HEIGHT_PX * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut px, (WIDTH_PX, HEIGHT_PX)).into_drawing_area();

@@ -6,7 +6,7 @@ use anyhow::Result;
 use plotters::prelude::*;
 
 use super::band::{BandPoint, band};
-use super::{FONT, drawing};
+use super::{FONT, drawing, legend, register_font};
 
 /// The image's size (px).
 pub const WIDTH_PX: u32 = 1100;
@@ -38,8 +38,7 @@ pub fn render(
         !band.is_empty(),
         "plot: the seeds' tests share no span of samples to draw a median over"
     );
-    plotters::style::register_font(FONT, FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT)
-        .map_err(|_| anyhow::anyhow!("plot: the built-in font did not load"))?;
+    register_font()?;
     let x_max = points
         .iter()
         .flatten()
@@ -119,14 +118,7 @@ pub fn render(
                 .label(format!("bar: NR {b}"))
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BAR.stroke_width(2)));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font((FONT, 16))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(drawing)?;
+        legend(&mut chart, 16)?;
         root.present().map_err(drawing)?;
     }
     Ok((px, band))
