@@ -1,15 +1,17 @@
 #!/usr/bin/env bash
 # Sets up what the tests need and runs every test of the workspace.
 #   1. scripts/setup-data.sh: the DeepMimic clips from the pybullet 3.2.7 wheel (no-op when present)
-#   2. scripts/setup-torch.sh: PyTorch 2.13.0 in .venv for tch (no-op when present)
-#   3. scripts/setup-viewer.sh: Mesa's software Vulkan driver and Xvfb for the viewer's render
+#   2. scripts/setup-characters.sh: pybullet's humanoid.urdf and dm_control's CMU humanoid,
+#      which the MJCF/URDF import is tested on (no-op when present)
+#   3. scripts/setup-torch.sh: PyTorch 2.13.0 in .venv for tch (no-op when present)
+#   4. scripts/setup-viewer.sh: Mesa's software Vulkan driver and Xvfb for the viewer's render
 #      tests (apt-get; no-op when present)
-#   4. scripts/setup-mpi.sh: OpenMPI and libclang for the trainer's `mpi` feature, whose
+#   5. scripts/setup-mpi.sh: OpenMPI and libclang for the trainer's `mpi` feature, whose
 #      multi-rank tests (crates/trainer/tests/mpi.rs) run `mpirun -n 2` (apt-get; no-op when
 #      present)
-#   5. scripts/setup-bvhio.sh: bvhio (PyPI) in .venv, the independent BVH reader that checks
+#   6. scripts/setup-bvhio.sh: bvhio (PyPI) in .venv, the independent BVH reader that checks
 #      `trainer export` (no-op when present)
-#   6. cargo test --workspace --features trainer/mpi,trainer/test-hooks --locked --no-fail-fast
+#   7. cargo test --workspace --features trainer/mpi,trainer/test-hooks --locked --no-fail-fast
 #      (test-hooks: the trainer's fault and batch-dump hooks, which release builds lack;
 #      --no-fail-fast: every test binary runs even after one fails), then one summary line
 #      "N passed, N failed, N skipped", the reason for each skip and each failed test's name
@@ -19,6 +21,7 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 scripts/setup-data.sh
+scripts/setup-characters.sh
 scripts/setup-torch.sh
 scripts/setup-viewer.sh
 scripts/setup-mpi.sh

@@ -280,3 +280,75 @@ fn malformed_bvh_files_are_rejected() {
         Bvh::load,
     );
 }
+
+#[test]
+fn malformed_mjcf_and_urdf_characters_are_rejected() {
+    let import =
+        |path: &Path| motion::import::import_file(path, &motion::import::ImportOptions::default());
+    let refused = [
+        (
+            "bad_number.urdf",
+            ":8: <origin>: attribute 'xyz': 'x' is not a finite number",
+        ),
+        (
+            "euler_and_quat.xml",
+            ":8: <body>: gives its orientation twice (quat and euler)",
+        ),
+        (
+            "hinge_off_axis.urdf",
+            ":7: body 'leg': hinge 'hip' turns about (1.0000, 0.0000, 0.0000) at rest",
+        ),
+        ("include_missing.xml", ":2: <include>: "),
+        (
+            "mesh_collision.urdf",
+            ":8: <mesh>: link 'leg': collision meshes are not supported",
+        ),
+        (
+            "mesh_geom.xml",
+            ":10: <geom>: geom 'leg geom (line 10)' is a mesh: not supported",
+        ),
+        (
+            "prismatic.urdf",
+            ":10: <joint>: joint 'hip' is prismatic: not supported",
+        ),
+        (
+            "slide_joint.xml",
+            ":9: <joint>: joint 'knee' slides: not supported",
+        ),
+        (
+            "tendon.xml",
+            ":14: <tendon>: tendons couple joints and bodies, which is not supported",
+        ),
+        ("two_geoms.xml", ":8: body 'leg': has 2 collision shapes"),
+        (
+            "two_parents.urdf",
+            ":15: <joint>: link 'leg' already has a parent, through joint 'hip' (line 10)",
+        ),
+        (
+            "unknown_class.xml",
+            ":9: <joint>: attribute 'class': no default class 'arms'",
+        ),
+    ];
+    check(
+        "import",
+        ".xml",
+        &["small.xml"],
+        &refused
+            .iter()
+            .copied()
+            .filter(|(f, _)| f.ends_with(".xml"))
+            .collect::<Vec<_>>(),
+        import,
+    );
+    check(
+        "import",
+        ".urdf",
+        &["two_links.urdf"],
+        &refused
+            .iter()
+            .copied()
+            .filter(|(f, _)| f.ends_with(".urdf"))
+            .collect::<Vec<_>>(),
+        import,
+    );
+}

@@ -52,6 +52,29 @@ fn text(bytes: &[u8], source: &str) -> Result<String, String> {
         .map_err(|e| format!("{source}: cannot read: stream did not contain valid UTF-8 ({e})"))
 }
 
+/// An MJCF or URDF character read with the default options; `<include file>` is looked up in
+/// `includes`.
+fn import_text(
+    format: motion::import::Format,
+    source: &str,
+    text: &str,
+    includes: &std::collections::HashMap<String, String>,
+) -> motion::Result<()> {
+    let mut read = |file: &str| {
+        includes
+            .get(file)
+            .map(|t| (file.to_owned(), t.clone()))
+            .ok_or_else(|| motion::Error::invalid(file, "file", "no such include"))
+    };
+    motion::import::import_text(
+        format,
+        (source.to_owned(), text.to_owned()),
+        &mut read,
+        &motion::import::ImportOptions::default(),
+    )
+    .map(|_| ())
+}
+
 fn err(e: impl std::fmt::Display) -> String {
     e.to_string()
 }
@@ -145,6 +168,60 @@ pub fn all(dirs: &SeedDirs) -> Result<Vec<Target>, String> {
                 .map_err(err)
         }),
     });
+
+    // MJCF and URDF characters (`trainer import-character`), with the default options: the
+    // project's corpus and, where scripts/setup-characters.sh fetched them, pybullet's
+    // humanoid.urdf and dm_control's CMU humanoid. An MJCF `<include>` is served from the
+    // files next to the seeds, read once here.
+    let import_dir = corpus.join("import");
+    let fetched = repo.join("data/characters/imported");
+    let mut urdf_seeds = Vec::new();
+    for f in files(&import_dir, ".urdf") {
+        urdf_seeds.push(read(&f)?);
+    }
+    let pybullet = fetched.join("pybullet/humanoid.urdf");
+    if pybullet.is_file() {
+        urdf_seeds.push(read(&pybullet)?);
+    }
+    targets.push(text_target(
+        "urdf",
+        "URDF character (trainer import-character)",
+        urdf_seeds,
+        "fuzz/character.urdf",
+        |t, s| {
+            import_text(
+                motion::import::Format::Urdf,
+                s,
+                t,
+                &std::collections::HashMap::new(),
+            )
+        },
+    ));
+    let mut mjcf_seeds = Vec::new();
+    for f in files(&import_dir, ".xml") {
+        mjcf_seeds.push(read(&f)?);
+    }
+    let mut includes = std::collections::HashMap::new();
+    includes.insert(
+        "parts/legs.xml".to_owned(),
+        text(&read(&import_dir.join("parts/legs.xml"))?, "parts/legs.xml")?,
+    );
+    let cmu = fetched.join("dm_control/suite/humanoid_CMU.xml");
+    if cmu.is_file() {
+        mjcf_seeds.push(read(&cmu)?);
+        for part in ["materials", "skybox", "visual"] {
+            let rel = format!("common/{part}.xml");
+            let path = fetched.join("dm_control/suite").join(&rel);
+            includes.insert(rel.clone(), text(&read(&path)?, &rel)?);
+        }
+    }
+    targets.push(text_target(
+        "mjcf",
+        "MJCF character (trainer import-character)",
+        mjcf_seeds,
+        "fuzz/character.xml",
+        move |t, s| import_text(motion::import::Format::Mjcf, s, t, &includes),
+    ));
 
     // DeepMimic clip JSON.
     let mut seeds = Vec::new();

@@ -14,7 +14,7 @@ fn every_reader_survives_the_short_mode() {
     let secs = fuzz::short_mode_secs();
     let dirs = fuzz::targets::SeedDirs::find().unwrap();
     let targets = fuzz::targets::all(&dirs).unwrap();
-    assert_eq!(targets.len(), 8, "one target per reader");
+    assert_eq!(targets.len(), 10, "one target per reader");
     let mut reports = Vec::new();
     for t in &targets {
         assert!(!t.seeds.is_empty(), "{}: no seeds", t.name);

@@ -266,8 +266,12 @@ impl Character {
                 ),
             );
         }
+        let mut seen = std::collections::HashSet::with_capacity(self.joints.len());
         for (i, j) in self.joints.iter().enumerate() {
             let at = format!("joints[{i}] ({})", j.name);
+            if !j.name.is_empty() && !seen.insert(j.name.as_str()) {
+                return bad(at, format!("duplicate joint name '{}'", j.name));
+            }
             self.validate_joint(source, i, &at)?;
             validate_body(source, &self.bodies[i], &format!("{at}.body"))?;
         }
@@ -283,9 +287,6 @@ impl Character {
         let j = &self.joints[i];
         if j.name.is_empty() {
             return bad(at, "empty joint name".into());
-        }
-        if self.joints[..i].iter().any(|o| o.name == j.name) {
-            return bad(at, format!("duplicate joint name '{}'", j.name));
         }
         match (i, j.kind, j.parent) {
             (0, JointKind::Free, None) => {}

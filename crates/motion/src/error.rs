@@ -56,6 +56,16 @@ pub enum Error {
         /// What is wrong and what was expected.
         msg: String,
     },
+    /// An MJCF or URDF file is malformed, or holds something the importer does not take.
+    #[error("{source_name}:{line}: {msg}")]
+    Xml {
+        /// File name.
+        source_name: String,
+        /// 1-based line of the element.
+        line: usize,
+        /// What is wrong: the element, the attribute, what was expected.
+        msg: String,
+    },
     /// A BVH file is malformed.
     #[error("{source_name}:{line}: {msg}")]
     Bvh {

@@ -7,13 +7,14 @@
 //! - Reads, validates and writes DeepMimic motion clips, and samples them at any time exactly
 //!   as DeepMimic does ([`MotionClip`]), with filtered reference velocities ([`velocity`]).
 //! - Forward kinematics of poses and velocities ([`Kinematics`]), mirroring ([`mirror`]).
+//! - Imports characters from MJCF and URDF files ([`import`]).
 //! - Measures a character's time off the ground and its flight ([`airborne`]).
 //! - The offline motion-capture tools, in [`mocap`]: parses and writes BVH, retargets BVH
 //!   takes onto a character with a quality report, inspects clips and repairs a hop whose
 //!   cycle is incomplete.
 //!
 //! # What this crate does not do
-//! No physics, no learning, no rendering: it depends on glam, serde, serde_json, toml, thiserror and the
+//! No physics, no learning, no rendering: it depends on glam, roxmltree, serde, serde_json, toml, thiserror and the
 //! workspace's atomic_write only.
 //!
 //! # Layout
@@ -24,7 +25,9 @@
 //!
 //! # Conventions
 //! Metres, kilograms, seconds, radians. y is up, characters face +x, +z is their right.
-//! Quaternions are glam's; DeepMimic's w-first order is converted only in [`deepmimic`].
+//! Quaternions are glam's; the w-first order of DeepMimic's and MJCF's files is converted only
+//! by [`math::quat_from_wxyz`] and [`math::quat_to_wxyz`]. An imported file's axes become ours
+//! only in [`import::axes`].
 
 pub mod airborne;
 pub mod character;
@@ -32,6 +35,7 @@ pub mod character_toml;
 pub mod clip;
 pub mod deepmimic;
 pub mod error;
+pub mod import;
 pub mod kinematics;
 pub mod math;
 pub mod mirror;

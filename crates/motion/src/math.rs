@@ -1,10 +1,20 @@
 //! Small rigid-body maths on glam types: transforms, quaternion log/exp, heading, swing–twist.
 //!
 //! Conventions (see ARCHITECTURE.md): y is up, the character faces +x, +z is its right.
-//! Quaternions are glam's `Quat` (stored x, y, z, w); the w-first order of DeepMimic files is
-//! converted only in [`crate::deepmimic`].
+//! Quaternions are glam's `Quat` (stored x, y, z, w); the w-first order of DeepMimic and MJCF
+//! files is converted only by [`quat_from_wxyz`] and [`quat_to_wxyz`].
 
 use glam::{Quat, Vec3};
+
+/// A quaternion from the w-first (w, x, y, z) order of DeepMimic's and MJCF's files.
+pub fn quat_from_wxyz(w: f32, x: f32, y: f32, z: f32) -> Quat {
+    Quat::from_xyzw(x, y, z, w)
+}
+
+/// A quaternion in the w-first (w, x, y, z) order of DeepMimic's files.
+pub fn quat_to_wxyz(q: Quat) -> [f32; 4] {
+    [q.w, q.x, q.y, q.z]
+}
 
 /// A rigid transform: rotate, then translate. `world_from_body * p_in_body = p_in_world`.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -16,7 +16,44 @@ pub struct CharacterSection {
     /// project's humanoid3d (data/characters/humanoid3d.toml).
     pub file: PathBuf,
     /// DeepMimic controller JSON (PD gains), only with a DeepMimic character file.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub controller: Option<PathBuf>,
+    /// How to read an MJCF (.xml) or URDF (.urdf) `file`: `{ scale, up, forward }`, as
+    /// `trainer import-character` takes them. Only with such a file.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub import: Option<ImportSection>,
+    /// A character file whose joints of the same names give this character's control: PD
+    /// gains, torque limits, joint limits, pose weights, end effectors, fall-contact bodies and
+    /// left/right pairs (docs/CHARACTERS.md). The body stays `file`'s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub control_from: Option<PathBuf>,
+    /// The character's name, which checkpoints record and check (a policy runs only on the
+    /// character it was trained on). Default: the file's own (TOML `name`, MJCF `model`,
+    /// URDF `robot name`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+}
+
+/// `[character] import`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ImportSection {
+    /// Every length is multiplied by this (default 1).
+    pub scale: f32,
+    /// The file's up axis: "x", "y", "z", "-x", "-y" or "-z" (default "z").
+    pub up: String,
+    /// The way the character faces in the file (default "x").
+    pub forward: String,
+}
+
+impl Default for ImportSection {
+    fn default() -> Self {
+        Self {
+            scale: 1.0,
+            up: "z".into(),
+            forward: "x".into(),
+        }
+    }
 }
 
 impl Default for CharacterSection {
@@ -24,19 +61,78 @@ impl Default for CharacterSection {
         Self {
             file: PathBuf::from(DEFAULT_CHARACTER),
             controller: None,
+            import: None,
+            control_from: None,
+            name: None,
         }
     }
 }
 
 impl CharacterSection {
-    /// Loads the character.
+    /// Loads the character: our TOML, DeepMimic's JSON, or an MJCF or URDF file imported with
+    /// `import`; then `control_from`'s control, if given.
     pub fn load(&self) -> Result<motion::Character> {
-        motion::load_character_file(&self.file, self.controller.as_deref()).map_err(|source| {
-            Error::Motion {
+        let err = |path: &Path| {
+            let path = path.to_owned();
+            move |source| Error::Motion {
                 what: "character",
-                path: self.file.clone(),
+                path,
                 source,
             }
+        };
+        let mut character = match motion::import::Format::of(&self.file) {
+            Some(_) => {
+                let options = self.import_options()?;
+                motion::import::import_file(&self.file, &options)
+                    .map_err(err(&self.file))?
+                    .character
+            }
+            None => {
+                if self.import.is_some() {
+                    return Err(Error::Motion {
+                        what: "character",
+                        path: self.file.clone(),
+                        source: motion::Error::invalid(
+                            self.file.display().to_string(),
+                            "[character] import",
+                            "import options are for MJCF (.xml) and URDF (.urdf) files only",
+                        ),
+                    });
+                }
+                motion::load_character_file(&self.file, self.controller.as_deref())
+                    .map_err(err(&self.file))?
+            }
+        };
+        if let Some(from) = &self.control_from {
+            let other = motion::load_character_file(from, None).map_err(err(from))?;
+            motion::import::take_control_from(&mut character, &other, &from.display().to_string())
+                .map_err(err(from))?;
+        }
+        if let Some(name) = &self.name {
+            character.name.clone_from(name);
+        }
+        Ok(character)
+    }
+
+    /// The `import` options as the importer takes them.
+    fn import_options(&self) -> Result<motion::import::ImportOptions> {
+        let spec = self.import.clone().unwrap_or_default();
+        let axis = |field: &str, v: &str| {
+            v.parse::<motion::import::Axis>()
+                .map_err(|msg| Error::Motion {
+                    what: "character",
+                    path: self.file.clone(),
+                    source: motion::Error::invalid(
+                        self.file.display().to_string(),
+                        format!("[character] import.{field}"),
+                        msg,
+                    ),
+                })
+        };
+        Ok(motion::import::ImportOptions {
+            scale: spec.scale,
+            up: axis("up", &spec.up)?,
+            forward: axis("forward", &spec.forward)?,
         })
     }
 }
@@ -168,6 +264,9 @@ impl EnvSpec {
         if let Some(c) = self.character.controller.as_mut() {
             fix(c);
         }
+        if let Some(c) = self.character.control_from.as_mut() {
+            fix(c);
+        }
         fix(&mut self.motion.file);
     }
 
@@ -176,6 +275,9 @@ impl EnvSpec {
     pub fn make_portable(&mut self, run_dir: &Path) {
         self.character.file = portable(&self.character.file, run_dir);
         if let Some(c) = self.character.controller.as_mut() {
+            *c = portable(c, run_dir);
+        }
+        if let Some(c) = self.character.control_from.as_mut() {
             *c = portable(c, run_dir);
         }
         self.motion.file = portable(&self.motion.file, run_dir);

@@ -59,6 +59,22 @@ pub fn find_deepmimic_clip(file: &str) -> Option<PathBuf> {
     .find(|p| p.is_file())
 }
 
+/// A third-party character file under data/characters/imported (`rel`, e.g.
+/// `pybullet/humanoid.urdf`), which `scripts/setup-characters.sh` fetches, or `None` after
+/// printing why `test` is skipped.
+pub fn imported_character(test: &str, rel: &str) -> Option<PathBuf> {
+    let path = repo_root().join("data/characters/imported").join(rel);
+    if path.is_file() {
+        Some(path)
+    } else {
+        println!(
+            "SKIP {test}: {} is absent (run scripts/setup-characters.sh)",
+            path.display()
+        );
+        None
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

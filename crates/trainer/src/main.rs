@@ -59,6 +59,9 @@ enum Command {
     /// Retarget a BVH take onto a character and write a DeepMimic-format clip, with a quality
     /// report (bone-direction error, foot contact height, ground penetration, loop closure).
     ImportBvh(commands::import_bvh::Args),
+    /// Import a character from MJCF or URDF into the project's character TOML, with notes on
+    /// what was left out, changed or filled in by the defaults (docs/CHARACTERS.md).
+    ImportCharacter(commands::import_character::Args),
     /// Print what a motion clip contains: duration, frames, loop mode, root displacement,
     /// loop closure (with a warning when it is not a complete cycle), foot penetration and the
     /// fastest joints.
@@ -105,6 +108,7 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Some(Command::ImportBvh(args)) => commands::import_bvh::run(&args),
+        Some(Command::ImportCharacter(args)) => commands::import_character::run(&args),
         Some(Command::InspectMotion(args)) => commands::inspect_motion::run(&args),
         Some(Command::RepairMotion(args)) => commands::repair_motion::run(&args),
         Some(Command::Eval(args)) => commands::eval::run(&args),

@@ -1,0 +1,5 @@
+<mujoco>
+  <default>
+    <default class="legs"><joint damping="2"/></default>
+  </default>
+</mujoco>
