@@ -493,10 +493,13 @@ impl<'s, 'i> Reader<'s, 'i> {
         link.joints.retain(|j| j.kind != LinkJointKind::Free);
         link.inertial = match self.inertia_from {
             InertiaFrom::Geoms => None,
-            InertiaFrom::Inertial => Some(inertial.unwrap_or(Inertial {
-                mass_kg: 0.0,
-                com_m: Vec3::ZERO,
-            })),
+            InertiaFrom::Inertial => {
+                // Mass only from <inertial>, as MuJoCo compiles it: a body without one has none.
+                for g in &mut link.geoms {
+                    g.mass_kg = None;
+                }
+                inertial
+            }
             InertiaFrom::Auto => inertial,
         };
         for child in children {
@@ -929,6 +932,14 @@ mod tests {
             err,
             "m.xml:3: <include>: './a.xml' is included twice (MuJoCo includes a file once)"
         );
+    }
+
+    #[test]
+    fn inertiafromgeom_false_takes_mass_from_inertials_only() {
+        let text = "<mujoco><compiler inertiafromgeom=\"false\"/><worldbody><body name=\"a\"><freejoint/><geom size=\"0.1\"/></body></worldbody></mujoco>".to_owned();
+        let model = read(text).unwrap();
+        assert_eq!(model.links[0].inertial, None);
+        assert_eq!(model.links[0].geoms[0].mass_kg, None);
     }
 
     #[test]
