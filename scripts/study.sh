@@ -14,7 +14,9 @@
 #   (seed 1; run_paper, DeepMimic's own settings, is a documented extra row outside `all`).
 #   Each seed trains data/runs/<row>.toml with `train.seed` set into runs/<row>_s<seed>/ with
 #   the trainer's progress bar; a folder with a saved state is resumed (`trainer --resume`),
-#   so an interrupted study goes on where it stopped, and a finished seed is left as it is.
+#   so an interrupted study goes on where it stopped, and a finished seed is left as it is; a
+#   seed that stopped short of its budget (the trainer saves and exits 0 on a signal) stops
+#   the script before anything is shipped.
 #   The seeds train one after another with the CPU to themselves (their wall-clock is the
 #   table's). The bars and caps are in scripts/study_table.py. The whole study takes most of
 #   a day on a 2-core machine.
