@@ -10,7 +10,7 @@ use motion::{JointKind, character_toml};
 /// Arguments of `trainer import-character`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The file to import: MJCF (.xml, .mjcf; its <include>s from its folder) or URDF (.urdf).
+    /// The file to import: MJCF (.xml, .mjcf; the files it includes are read from its folder) or URDF (.urdf).
     file: PathBuf,
     /// Where to write the character (TOML, the project's format).
     #[arg(long, value_name = "FILE")]
