@@ -213,11 +213,11 @@ struct JointParts {
 /// Whether `links[0]` is a placeholder: no geometry, next to no mass, one child welded to it.
 fn placeholder_base(model: &Model) -> bool {
     let base = &model.links[0];
-    let children = model.children();
+    let on_base = model.links.iter().filter(|l| l.parent == Some(0)).count();
     base.geoms.is_empty()
         && base.inertial.is_none_or(|i| i.mass_kg < BASE_MASS_KG)
-        && children[0].len() == 1
-        && children[0][0] == 1
+        && on_base == 1
+        && model.links[1].parent == Some(0)
         && model.links[1].joints.is_empty()
 }
 

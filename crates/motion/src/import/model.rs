@@ -184,17 +184,6 @@ impl Model {
         }
         out
     }
-
-    /// Children of each link, in index order.
-    pub fn children(&self) -> Vec<Vec<usize>> {
-        let mut out = vec![Vec::new(); self.links.len()];
-        for (i, link) in self.links.iter().enumerate() {
-            if let Some(p) = link.parent {
-                out[p].push(i);
-            }
-        }
-        out
-    }
 }
 
 #[cfg(test)]
