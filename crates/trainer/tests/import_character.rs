@@ -6,14 +6,7 @@
 
 mod common;
 
-use common::{repo, trainer};
-
-fn temp_dir(test: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("trainer-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{repo, temp_dir, trainer};
 
 #[test]
 fn the_pybullet_humanoid_imports_into_a_character_that_loads() {

@@ -43,10 +43,15 @@ pub fn walk_clip_and_temp_dir(test: &str) -> Option<(PathBuf, PathBuf)> {
         );
         return None;
     }
+    Some((walk, temp_dir(test)))
+}
+
+/// A fresh, empty temporary directory for `test`.
+pub fn temp_dir(test: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("trainer-{test}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    Some((walk, dir))
+    dir
 }
 
 /// data/runs/smoke.toml with `max_samples`, its runs folder in a fresh temporary directory
