@@ -128,11 +128,12 @@ fn malformed_toml_characters_are_rejected() {
         ".toml",
         &["small_valid.toml"],
         &[
-            ("box_with_radius.toml", "a box body takes no radius_m"),
             (
-                "capsule_without_length.toml",
-                "a capsule body needs length_m",
+                "axis_on_spherical.toml",
+                "only revolute joints take an axis",
             ),
+            ("box_with_radius.toml", "a box takes no radius_m"),
+            ("capsule_without_length.toml", "a capsule needs length_m"),
             ("duplicate_joint_name.toml", "duplicate joint name 'root'"),
             ("first_joint_not_free.toml", "joint 0 must be the free root"),
             ("joint_type_ball.toml", "unknown joint type 'ball'"),
@@ -148,6 +149,10 @@ fn malformed_toml_characters_are_rejected() {
             ),
             ("missing_body.toml", "missing field `body`"),
             ("nan_offset.toml", ".offset_m: not finite"),
+            (
+                "massless_leaf.toml",
+                "a body without shapes needs a body with mass after it",
+            ),
             ("negative_mass.toml", "expected a positive mass"),
             ("offset_wrong_type.toml", "invalid type: string \"up\""),
             ("parent_defined_later.toml", "listed before this one"),
@@ -163,6 +168,14 @@ fn malformed_toml_characters_are_rejected() {
             ),
             ("two_free_joints.toml", "only joint 0 may be a free joint"),
             ("unknown_key_mass.toml", "unknown field `mass`"),
+            (
+                "shape_and_shapes.toml",
+                "a body with a list of shapes takes no shape of its own",
+            ),
+            (
+                "stiffness_on_spherical.toml",
+                "only revolute joints take a passive stiffness",
+            ),
             ("zero_radius.toml", "shape sizes must be positive"),
         ],
         character_toml::load,
@@ -295,8 +308,13 @@ fn malformed_mjcf_and_urdf_characters_are_rejected() {
             ":8: <body>: gives its orientation twice (quat and euler)",
         ),
         (
-            "hinge_off_axis.urdf",
-            ":7: body 'leg': hinge 'hip' turns about (1.0000, 0.0000, 0.0000) at rest",
+            "ball_and_hinge.xml",
+            ":8: body 'leg': has a ball joint beside other joints",
+        ),
+        ("exclude_unknown.xml", ":15: <exclude>: no body named 'arm'"),
+        (
+            "frictionloss.xml",
+            ":9: joint 'knee': dry friction (frictionloss) 0.5 N·m is not supported",
         ),
         ("include_missing.xml", ":2: <include>: "),
         (
@@ -319,7 +337,6 @@ fn malformed_mjcf_and_urdf_characters_are_rejected() {
             "tendon.xml",
             ":14: <tendon>: tendons couple joints and bodies, which is not supported",
         ),
-        ("two_geoms.xml", ":8: body 'leg': has 2 collision shapes"),
         (
             "two_parents.urdf",
             ":15: <joint>: link 'leg' already has a parent, through joint 'hip' (line 10)",
@@ -332,7 +349,7 @@ fn malformed_mjcf_and_urdf_characters_are_rejected() {
     check(
         "import",
         ".xml",
-        &["small.xml"],
+        &["small.xml", "two_geoms.xml"],
         &refused
             .iter()
             .copied()
@@ -343,7 +360,7 @@ fn malformed_mjcf_and_urdf_characters_are_rejected() {
     check(
         "import",
         ".urdf",
-        &["two_links.urdf"],
+        &["two_links.urdf", "hinge_off_axis.urdf"],
         &refused
             .iter()
             .copied()

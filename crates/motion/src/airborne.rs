@@ -64,7 +64,7 @@ pub fn lowest_point_m(character: &Character, world_from_body: &[Transform]) -> f
         .bodies
         .iter()
         .zip(world_from_body)
-        .map(|(b, t)| b.shape.lowest_y(t))
+        .map(|(b, t)| b.lowest_y(t))
         .fold(f32::INFINITY, f32::min)
 }
 
@@ -224,7 +224,7 @@ pub fn clip_flight_track(character: &Character, clip: &MotionClip) -> Result<Vec
             .bodies
             .iter()
             .zip(&k.world_from_body)
-            .map(|(b, t)| b.shape.lowest_y(t))
+            .map(|(b, t)| b.lowest_y(t))
             .enumerate()
             .fold(
                 (0, f32::INFINITY),

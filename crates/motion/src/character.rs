@@ -9,6 +9,9 @@ use glam::Vec3;
 
 use crate::error::{Error, Result};
 
+/// How far (in length) a joint axis may be from a unit vector.
+pub const AXIS_TOLERANCE: f32 = 1e-5;
+
 /// How a joint moves relative to its parent.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum JointKind {
@@ -16,7 +19,8 @@ pub enum JointKind {
     Free,
     /// A ball joint: a local quaternion (4 pose numbers, 3 DoF).
     Spherical,
-    /// A hinge about the joint's local z axis (1 pose number, 1 DoF).
+    /// A hinge about the joint's axis ([`Joint::axis`], z for DeepMimic's characters; 1 pose
+    /// number, 1 DoF).
     Revolute,
     /// Welded to the parent (no pose numbers, no DoF).
     Fixed,
@@ -63,7 +67,7 @@ impl JointKind {
     }
 }
 
-/// A collision and inertia shape, centred on its body frame.
+/// A collision and inertia shape, centred on its own frame (see [`BodyShape`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Shape {
     /// A ball.
@@ -90,10 +94,38 @@ pub enum Shape {
         /// Full length (m).
         length_m: f32,
     },
+    /// An ellipsoid (MJCF's `ellipsoid`; simulated as a convex hull of points on it).
+    Ellipsoid {
+        /// Radii along x, y, z (m).
+        radii_m: Vec3,
+    },
 }
 
 impl Shape {
-    /// The lowest world-space y of the shape placed at `world_from_body`.
+    /// The shape's name in character files and messages.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Self::Sphere { .. } => "sphere",
+            Self::Capsule { .. } => "capsule",
+            Self::Box { .. } => "box",
+            Self::Cylinder { .. } => "cylinder",
+            Self::Ellipsoid { .. } => "ellipsoid",
+        }
+    }
+
+    /// Whether every size is positive and finite (a capsule's length may be 0).
+    pub fn sizes_ok(&self) -> bool {
+        match *self {
+            Self::Sphere { radius_m } => radius_m > 0.0 && radius_m.is_finite(),
+            Self::Capsule { radius_m, length_m } | Self::Cylinder { radius_m, length_m } => {
+                radius_m > 0.0 && length_m >= 0.0 && radius_m.is_finite() && length_m.is_finite()
+            }
+            Self::Box { size_m } => size_m.min_element() > 0.0 && size_m.is_finite(),
+            Self::Ellipsoid { radii_m } => radii_m.min_element() > 0.0 && radii_m.is_finite(),
+        }
+    }
+
+    /// The lowest world-space y of the shape placed at `world_from_shape`.
     pub fn lowest_y(&self, world_from_body: &crate::math::Transform) -> f32 {
         let c = world_from_body.translation;
         let r = world_from_body.rotation;
@@ -117,24 +149,76 @@ impl Shape {
                 let ez = (r * Vec3::Z).y.abs() * h.z;
                 c.y - ex - ey - ez
             }
+            Self::Ellipsoid { radii_m } => {
+                // The support of x²/a² + y²/b² + z²/c² = 1 along −y: the length of the
+                // radii-scaled world y axis in the ellipsoid's frame.
+                let down = r.conjugate() * Vec3::Y;
+                c.y - (down * radii_m).length()
+            }
         }
     }
+}
+
+/// One of a body's shapes: where it sits in the body and its share of the body's mass.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyShape {
+    /// The shape.
+    pub shape: Shape,
+    /// The shape's frame in its body's frame (capsules and cylinders lie along its y axis).
+    pub body_from_shape: crate::math::Transform,
+    /// Its mass (kg), spread evenly over its volume.
+    pub mass_kg: f32,
 }
 
 /// The rigid body attached to a joint.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Body {
-    /// Shape (collision and inertia).
-    pub shape: Shape,
-    /// Body centre (= centre of mass) in the joint's frame (m).
+    /// Collision and inertia shapes: one for DeepMimic's characters (centred on the body
+    /// frame), several for imported ones, none for a massless link between two hinges of one
+    /// imported body. Their masses sum to `mass_kg` and their centres of mass average to the
+    /// body frame's origin.
+    pub shapes: Vec<BodyShape>,
+    /// Body frame origin (= centre of mass) in the joint's frame (m); its axes are the
+    /// joint's.
     pub offset_m: Vec3,
-    /// Mass (kg).
+    /// Mass (kg); 0 only for a body without shapes.
     pub mass_kg: f32,
     /// Whether this body touching the ground ends an episode as a fall (the character's
     /// default; run configurations may override the list).
     pub fall_contact: bool,
     /// Display colour, linear RGBA in [0, 1].
     pub color_rgba: [f32; 4],
+}
+
+impl Body {
+    /// A body of one shape centred on its frame, carrying all of its mass.
+    pub fn single(shape: Shape, offset_m: Vec3, mass_kg: f32) -> Self {
+        Self {
+            shapes: vec![BodyShape {
+                shape,
+                body_from_shape: crate::math::Transform::IDENTITY,
+                mass_kg,
+            }],
+            offset_m,
+            mass_kg,
+            fall_contact: false,
+            color_rgba: crate::character_toml::DEFAULT_COLOR_RGBA,
+        }
+    }
+
+    /// The lowest world-space y of the body's shapes with the body at `world_from_body`
+    /// (infinity for a body without shapes).
+    pub fn lowest_y(&self, world_from_body: &crate::math::Transform) -> f32 {
+        match self.shapes.as_slice() {
+            [s] if s.body_from_shape == crate::math::Transform::IDENTITY => {
+                s.shape.lowest_y(world_from_body)
+            }
+            shapes => shapes
+                .iter()
+                .map(|s| s.shape.lowest_y(&world_from_body.mul(&s.body_from_shape)))
+                .fold(f32::INFINITY, f32::min),
+        }
+    }
 }
 
 /// One joint of the kinematic tree.
@@ -148,6 +232,9 @@ pub struct Joint {
     pub parent: Option<usize>,
     /// Joint origin in the parent joint's frame (m); zero for the root.
     pub offset_m: Vec3,
+    /// A revolute joint's hinge axis: a unit vector in its frame, the same in its parent's
+    /// frame at rest ([`Vec3::Z`] for DeepMimic's characters). Other kinds keep `Vec3::Z`.
+    pub axis: Vec3,
     /// `[low, high]` limits (rad): 3 pairs (about x, y, z) for spherical joints, 1 for revolute
     /// joints, or empty for none. Revolute limits are hard limits in simulation; spherical
     /// limits only shape the action normalisation (as in DeepMimic).
@@ -163,6 +250,12 @@ pub struct Joint {
     pub kp_nm_per_rad: f32,
     /// PD damping (N·m·s/rad).
     pub kd_nm_s_per_rad: f32,
+    /// A revolute joint's passive spring toward its rest angle 0 (N·m/rad; MJCF's joint
+    /// `stiffness`); 0 for every other kind.
+    pub passive_stiffness_nm_per_rad: f32,
+    /// Rotor inertia added to each of the joint's DoFs (kg·m²; MJCF's `armature`), for
+    /// revolute and spherical joints.
+    pub armature_kg_m2: f32,
 }
 
 /// A complete character definition.
@@ -176,6 +269,9 @@ pub struct Character {
     pub bodies: Vec<Body>,
     /// (right, left) joint index pairs swapped by mirroring.
     pub mirror_pairs: Vec<(usize, usize)>,
+    /// Pairs of bodies (joint indices) that never touch each other, besides a parent and its
+    /// child, which never do (MJCF's `<contact><exclude>`).
+    pub contact_exclusions: Vec<(usize, usize)>,
 }
 
 impl Character {
@@ -275,7 +371,16 @@ impl Character {
             self.validate_joint(source, i, &at)?;
             validate_body(source, &self.bodies[i], &format!("{at}.body"))?;
         }
+        self.validate_massless(source)?;
         self.validate_mirror_pairs(source)?;
+        for (k, &(a, b)) in self.contact_exclusions.iter().enumerate() {
+            if a == b || a >= self.joints.len() || b >= self.joints.len() {
+                return bad(
+                    format!("contact_exclusions[{k}]"),
+                    format!("expected two different joints, found indices ({a}, {b})"),
+                );
+            }
+        }
         Ok(())
     }
 
@@ -309,6 +414,21 @@ impl Character {
         }
         if !j.offset_m.is_finite() {
             return bad(format!("{at}.offset_m"), "not finite".into());
+        }
+        if !j.axis.is_finite() || (j.axis.length() - 1.0).abs() > AXIS_TOLERANCE {
+            return bad(
+                format!("{at}.axis"),
+                format!("expected a unit vector, found {:?}", j.axis.to_array()),
+            );
+        }
+        if j.kind != JointKind::Revolute && j.axis != Vec3::Z {
+            return bad(
+                format!("{at}.axis"),
+                format!(
+                    "only revolute joints take an axis (this one is {})",
+                    j.kind.as_str()
+                ),
+            );
         }
         if !j.limits_rad.is_empty() && j.limits_rad.len() != j.kind.limit_count() {
             return bad(
@@ -347,6 +467,11 @@ impl Character {
             ("pose_weight", j.pose_weight),
             ("kp_nm_per_rad", j.kp_nm_per_rad),
             ("kd_nm_s_per_rad", j.kd_nm_s_per_rad),
+            (
+                "passive_stiffness_nm_per_rad",
+                j.passive_stiffness_nm_per_rad,
+            ),
+            ("armature_kg_m2", j.armature_kg_m2),
         ] {
             if !v.is_finite() || v < 0.0 {
                 return bad(
@@ -354,6 +479,56 @@ impl Character {
                     format!("expected a finite value >= 0, found {v}"),
                 );
             }
+        }
+        if j.passive_stiffness_nm_per_rad != 0.0 && j.kind != JointKind::Revolute {
+            return bad(
+                format!("{at}.passive_stiffness_nm_per_rad"),
+                format!(
+                    "only revolute joints take a passive stiffness (this one is {})",
+                    j.kind.as_str()
+                ),
+            );
+        }
+        if j.armature_kg_m2 != 0.0 && matches!(j.kind, JointKind::Free | JointKind::Fixed) {
+            return bad(
+                format!("{at}.armature_kg_m2"),
+                format!(
+                    "free and fixed joints take no armature (this one is {})",
+                    j.kind.as_str()
+                ),
+            );
+        }
+        Ok(())
+    }
+
+    /// A massless body (one without shapes) is a link inside a chain of hinges: not the
+    /// root, not a fall body, and followed by a body with mass (else its joint would move
+    /// nothing and the dynamics would be singular).
+    fn validate_massless(&self, source: &str) -> Result<()> {
+        let n = self.joints.len();
+        let mut subtree_has_mass = vec![false; n];
+        for i in (0..n).rev() {
+            subtree_has_mass[i] |= self.bodies[i].mass_kg > 0.0;
+            if let Some(p) = self.joints[i].parent {
+                let below = subtree_has_mass[i];
+                subtree_has_mass[p] |= below;
+            }
+        }
+        for (i, (j, b)) in self.joints.iter().zip(&self.bodies).enumerate() {
+            if !b.shapes.is_empty() {
+                continue;
+            }
+            let at = format!("joints[{i}] ({}).body", j.name);
+            let why = if i == 0 {
+                "the root's body needs a shape and a mass"
+            } else if b.fall_contact {
+                "a body without shapes cannot touch the ground: fall_contact must be false"
+            } else if !subtree_has_mass[i] {
+                "a body without shapes needs a body with mass after it in the tree"
+            } else {
+                continue;
+            };
+            return Err(Error::invalid(source, at, why));
         }
         Ok(())
     }
@@ -382,33 +557,88 @@ impl Character {
     }
 }
 
-/// A body's mass, offset and shape sizes (`at` names it in errors).
+/// A body's mass, offset and shapes (`at` names it in errors): positive sizes and masses that
+/// sum to the body's, centred on its frame; no mass only without shapes.
 fn validate_body(source: &str, b: &Body, at: &str) -> Result<()> {
     let bad = |field: String, msg: String| Err(Error::invalid(source, field, msg));
+    if !b.offset_m.is_finite() {
+        return bad(format!("{at}.offset_m"), "not finite".into());
+    }
+    if b.shapes.is_empty() {
+        if b.mass_kg != 0.0 {
+            return bad(
+                format!("{at}.mass_kg"),
+                format!(
+                    "a body without shapes is a massless link and takes no mass, found {}",
+                    b.mass_kg
+                ),
+            );
+        }
+        return Ok(());
+    }
     if b.mass_kg.is_nan() || b.mass_kg <= 0.0 || !b.mass_kg.is_finite() {
         return bad(
             format!("{at}.mass_kg"),
             format!("expected a positive mass, found {}", b.mass_kg),
         );
     }
-    if !b.offset_m.is_finite() {
-        return bad(format!("{at}.offset_m"), "not finite".into());
-    }
-    let sizes_ok = match b.shape {
-        Shape::Sphere { radius_m } => radius_m > 0.0 && radius_m.is_finite(),
-        Shape::Capsule { radius_m, length_m } | Shape::Cylinder { radius_m, length_m } => {
-            radius_m > 0.0 && length_m >= 0.0 && radius_m.is_finite() && length_m.is_finite()
+    let mut sum_kg = 0.0;
+    let mut moment = Vec3::ZERO;
+    for (k, s) in b.shapes.iter().enumerate() {
+        let at = if b.shapes.len() == 1 {
+            at.to_owned()
+        } else {
+            format!("{at}.shapes[{k}]")
+        };
+        if !s.shape.sizes_ok() {
+            return bad(
+                format!("{at}.shape"),
+                format!(
+                    "shape sizes must be positive and finite, found {:?}",
+                    s.shape
+                ),
+            );
         }
-        Shape::Box { size_m } => size_m.min_element() > 0.0 && size_m.is_finite(),
-    };
-    if !sizes_ok {
+        if !(s.mass_kg > 0.0 && s.mass_kg.is_finite()) {
+            return bad(
+                format!("{at}.mass_kg"),
+                format!("expected a positive mass, found {}", s.mass_kg),
+            );
+        }
+        let t = s.body_from_shape;
+        if !t.translation.is_finite()
+            || !t.rotation.is_finite()
+            || (t.rotation.length() - 1.0).abs() > AXIS_TOLERANCE
+        {
+            return bad(
+                format!("{at}.offset_m"),
+                "the shape's placement must be finite with a unit rotation".into(),
+            );
+        }
+        sum_kg += s.mass_kg;
+        moment += s.mass_kg * t.translation;
+    }
+    if (sum_kg - b.mass_kg).abs() > 1e-5 * b.mass_kg {
         return bad(
-            format!("{at}.shape"),
+            format!("{at}.mass_kg"),
             format!(
-                "shape sizes must be positive and finite, found {:?}",
-                b.shape
+                "the shapes' masses sum to {sum_kg} kg, not the body's {} kg",
+                b.mass_kg
+            ),
+        );
+    }
+    let com = moment / sum_kg;
+    if com.length() > COM_TOLERANCE_M {
+        return bad(
+            format!("{at}.offset_m"),
+            format!(
+                "the shapes' centre of mass is {:?} from the body frame's origin; it must be at it",
+                com.to_array()
             ),
         );
     }
     Ok(())
 }
+
+/// How far (m) a body's shapes' centre of mass may be from its frame's origin.
+pub const COM_TOLERANCE_M: f32 = 1e-5;

@@ -57,7 +57,7 @@ impl Kinematics {
                     let local = pose
                         .joints
                         .get(j)
-                        .map_or(glam::Quat::IDENTITY, |c| c.local_rot());
+                        .map_or(glam::Quat::IDENTITY, |c| c.local_rot(joint.axis));
                     Transform::new(
                         parent.transform_point(joint.offset_m),
                         parent.rotation * local,
@@ -85,7 +85,10 @@ impl Kinematics {
                     let oj = self.world_from_joint[j].translation;
                     let wp = self.ang_vel_rad_per_s[p];
                     let v = self.joint_lin_vel_m_per_s[p] + wp.cross(oj - op);
-                    let local = vel.joints.get(j).map_or(Vec3::ZERO, |r| r.local_ang_vel());
+                    let local = vel
+                        .joints
+                        .get(j)
+                        .map_or(Vec3::ZERO, |r| r.local_ang_vel(joint.axis));
                     (v, wp + self.world_from_joint[j].rotation * local)
                 }
             };
@@ -122,7 +125,7 @@ impl Kinematics {
     pub fn lowest_y(&self, character: &Character, joints: impl IntoIterator<Item = usize>) -> f32 {
         joints
             .into_iter()
-            .map(|j| character.bodies[j].shape.lowest_y(&self.world_from_body[j]))
+            .map(|j| character.bodies[j].lowest_y(&self.world_from_body[j]))
             .fold(f32::INFINITY, f32::min)
     }
 }
@@ -143,7 +146,7 @@ pub fn foot_joints(character: &Character) -> Vec<usize> {
         .bodies
         .iter()
         .zip(&rest)
-        .map(|(b, t)| b.shape.lowest_y(t))
+        .map(|(b, t)| b.lowest_y(t))
         .collect();
     let lowest = lows.iter().copied().fold(f32::INFINITY, f32::min);
     character

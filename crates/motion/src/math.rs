@@ -16,6 +16,30 @@ pub fn quat_to_wxyz(q: Quat) -> [f32; 4] {
     [q.w, q.x, q.y, q.z]
 }
 
+/// The rotation by `angle_rad` about the unit `axis`: a revolute joint's local rotation. About
+/// z it is exactly `Quat::from_rotation_z`, as DeepMimic's characters have always been built.
+pub fn hinge_rot(axis: Vec3, angle_rad: f32) -> Quat {
+    if axis == Vec3::Z {
+        Quat::from_rotation_z(angle_rad)
+    } else {
+        Quat::from_axis_angle(axis, angle_rad)
+    }
+}
+
+/// The angular velocity (rad/s) of a hinge about the unit `axis` turning at `rate_rad_per_s`.
+pub fn hinge_ang_vel(axis: Vec3, rate_rad_per_s: f32) -> Vec3 {
+    if axis == Vec3::Z {
+        Vec3::new(0.0, 0.0, rate_rad_per_s)
+    } else {
+        axis * rate_rad_per_s
+    }
+}
+
+/// The component of `w` along the unit `axis` (about z exactly `w.z`).
+pub fn along_axis(w: Vec3, axis: Vec3) -> f32 {
+    if axis == Vec3::Z { w.z } else { w.dot(axis) }
+}
+
 /// A rigid transform: rotate, then translate. `world_from_body * p_in_body = p_in_world`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Transform {

@@ -8,6 +8,7 @@
 use glam::{Quat, Vec3};
 
 use crate::character::{Character, JointKind};
+use crate::math::{hinge_ang_vel, hinge_rot};
 
 /// The local coordinates of one joint.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -16,17 +17,18 @@ pub enum JointCoord {
     None,
     /// A spherical joint's rotation (parent joint frame from this joint's frame).
     Rotation(Quat),
-    /// A revolute joint's angle about local z (rad).
+    /// A revolute joint's angle about its hinge axis (rad).
     Angle(f32),
 }
 
 impl JointCoord {
-    /// The local rotation this coordinate stands for.
-    pub fn local_rot(&self) -> Quat {
+    /// The local rotation this coordinate stands for; `hinge_axis` is the joint's
+    /// [`crate::Joint::axis`] (used by revolute joints only).
+    pub fn local_rot(&self, hinge_axis: Vec3) -> Quat {
         match *self {
             Self::None => Quat::IDENTITY,
             Self::Rotation(q) => q,
-            Self::Angle(a) => Quat::from_rotation_z(a),
+            Self::Angle(a) => hinge_rot(hinge_axis, a),
         }
     }
 
@@ -61,12 +63,13 @@ impl JointRate {
         }
     }
 
-    /// The angular velocity (rad/s) in the joint's child-local frame (revolute: about z).
-    pub fn local_ang_vel(&self) -> Vec3 {
+    /// The angular velocity (rad/s) in the joint's child-local frame; `hinge_axis` is the
+    /// joint's [`crate::Joint::axis`] (used by revolute joints only).
+    pub fn local_ang_vel(&self, hinge_axis: Vec3) -> Vec3 {
         match *self {
             Self::None => Vec3::ZERO,
             Self::Angular(w) => w,
-            Self::Angle(r) => Vec3::new(0.0, 0.0, r),
+            Self::Angle(r) => hinge_ang_vel(hinge_axis, r),
         }
     }
 }

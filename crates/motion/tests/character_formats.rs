@@ -66,7 +66,7 @@ fn humanoid_toml_equals_deepmimic_json_field_by_field() {
         assert_eq!(a.kd_nm_s_per_rad, b.kd_nm_s_per_rad, "{}", a.name);
     }
     for ((a, b), j) in ours.bodies.iter().zip(&dm.bodies).zip(&ours.joints) {
-        assert_eq!(a.shape, b.shape, "{}", j.name);
+        assert_eq!(a.shapes, b.shapes, "{}", j.name);
         assert_eq!(a.offset_m, b.offset_m, "{}", j.name);
         assert_eq!(a.mass_kg, b.mass_kg, "{}", j.name);
         assert_eq!(a.fall_contact, b.fall_contact, "{}", j.name);

@@ -142,7 +142,7 @@ fn non_looping_clips_clamp() {
     assert!(
         v.joints
             .iter()
-            .all(|r| r.local_ang_vel() == glam::Vec3::ZERO)
+            .all(|r| r.local_ang_vel(glam::Vec3::Z) == glam::Vec3::ZERO)
     );
 }
 

@@ -70,7 +70,15 @@ fn pybullet_humanoid_matches_humanoid3d() {
             gb.mass_kg,
             wb.mass_kg
         );
-        let same_shape = match (gb.shape, wb.shape) {
+        // One shape each, centred on the body and not turned, as humanoid3d's.
+        let ([gs], [ws]) = (gb.shapes.as_slice(), wb.shapes.as_slice()) else {
+            panic!("{at}: shapes {:?} vs {:?}", gb.shapes, wb.shapes);
+        };
+        assert_eq!(
+            gs.body_from_shape, ws.body_from_shape,
+            "{at}: shape placement"
+        );
+        let same_shape = match (gs.shape, ws.shape) {
             (Shape::Sphere { radius_m: a }, Shape::Sphere { radius_m: b }) => {
                 (a - b).abs() <= TOLERANCE
             }
@@ -87,7 +95,9 @@ fn pybullet_humanoid_matches_humanoid3d() {
             (Shape::Box { size_m: a }, Shape::Box { size_m: b }) => close(a, b),
             _ => false,
         };
-        assert!(same_shape, "{at}: shape {:?} vs {:?}", gb.shape, wb.shape);
+        assert!(same_shape, "{at}: shape {:?} vs {:?}", gs.shape, ws.shape);
+        // The pybullet file's hinges turn about ±z: exactly humanoid3d's z.
+        assert_eq!(g.axis, w.axis, "{at}: axis");
         if w.kind == JointKind::Revolute {
             assert_eq!(g.limits_rad.len(), 1, "{at}: limits");
             for k in 0..2 {

@@ -7,7 +7,9 @@ use crate::config::SimConfig;
 use crate::error::{Error, Result};
 
 /// Applies `config`'s body overrides, fall-contact list and contact-fall switch to a copy of
-/// `character`: with `contact_fall` off, no body's ground contact is a fall.
+/// `character`: with `contact_fall` off, no body's ground contact is a fall. The default
+/// fall-contact list ([`SimConfig::humanoid_fall_contact_bodies`]) applies to characters that
+/// have every body it names; any other character keeps its own `fall_contact` flags.
 ///
 /// Unknown joint names are errors naming the config field.
 pub fn prepare_character(character: &Character, config: &SimConfig) -> Result<Character> {
@@ -24,11 +26,23 @@ pub fn prepare_character(character: &Character, config: &SimConfig) -> Result<Ch
                 ),
             )
         })?;
-        out.bodies[j].mass_kg *= o.mass_scale;
+        let body = &mut out.bodies[j];
+        body.mass_kg *= o.mass_scale;
+        // The simulator takes each shape's own mass: they scale with the body's.
+        for s in &mut body.shapes {
+            s.mass_kg *= o.mass_scale;
+        }
         out.joints[j].kp_nm_per_rad *= o.gain_scale;
         out.joints[j].kd_nm_s_per_rad *= o.gain_scale;
     }
-    if !config.fall_contact_bodies.is_empty() {
+    // The default list names DeepMimic's humanoid's bodies; another character keeps its own
+    // flags under it (an explicit list must name the character's joints).
+    let humanoid_default = config.fall_contact_bodies == SimConfig::humanoid_fall_contact_bodies()
+        && config
+            .fall_contact_bodies
+            .iter()
+            .any(|n| out.joint_index(n).is_none());
+    if !config.fall_contact_bodies.is_empty() && !humanoid_default {
         let mut flags = vec![false; out.num_joints()];
         for (i, name) in config.fall_contact_bodies.iter().enumerate() {
             let j = out.joint_index(name).ok_or_else(|| {
@@ -122,6 +136,26 @@ mod tests {
         };
         let out = prepare_character(&c, &cfg).unwrap_or_else(|e| panic!("{e}"));
         assert!(out.bodies.iter().all(|b| !b.fall_contact));
+    }
+
+    #[test]
+    fn another_character_keeps_its_own_fall_bodies_under_the_default() {
+        let text = r#"name = "two"
+[[joints]]
+name = "trunk"
+type = "free"
+body = { shape = "sphere", radius_m = 0.1, mass_kg = 1.0, fall_contact = true }
+[[joints]]
+name = "leg"
+type = "revolute"
+parent = "trunk"
+offset_m = [0.0, -0.1, 0.0]
+body = { shape = "sphere", radius_m = 0.05, offset_m = [0.0, -0.1, 0.0], mass_kg = 0.5 }
+"#;
+        let c = motion::character_toml::parse(text, "two.toml").unwrap_or_else(|e| panic!("{e}"));
+        let out = prepare_character(&c, &SimConfig::default()).unwrap_or_else(|e| panic!("{e}"));
+        let falls: Vec<bool> = out.bodies.iter().map(|b| b.fall_contact).collect();
+        assert_eq!(falls, [true, false]);
     }
 
     #[test]

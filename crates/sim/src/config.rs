@@ -114,8 +114,10 @@ pub struct SimConfig {
     /// Targets absolute (DeepMimic) or residual to the reference pose. Default `absolute`.
     pub action_mode: ActionMode,
     /// Bodies whose ground contact ends the episode as a fall, by joint name. Empty = the
-    /// character's own `fall_contact` flags. Default: every body except the ankles (the
-    /// DeepMimic walk/run/jump arguments `--fall_contact_bodies 0 1 2 3 4 6 7 8 9 10 12 13 14`).
+    /// character's own `fall_contact` flags. Default: DeepMimic's humanoid's every body except
+    /// the ankles (the DeepMimic walk/run/jump arguments `--fall_contact_bodies 0 1 2 3 4 6 7
+    /// 8 9 10 12 13 14`), [`SimConfig::humanoid_fall_contact_bodies`]; a character without
+    /// those bodies keeps its own flags under the default.
     pub fall_contact_bodies: Vec<String>,
     /// Whether ground contact of a fall-contact body ends the episode at all (DeepMimic
     /// `--enable_char_contact_fall`; its roll and get-up arguments turn it off). Default true.
@@ -144,23 +146,7 @@ impl Default for SimConfig {
             pd_method: PdMethod::SpringLimited,
             action_encoding: ActionEncoding::AxisAngle,
             action_mode: ActionMode::Absolute,
-            fall_contact_bodies: [
-                "root",
-                "chest",
-                "neck",
-                "right_hip",
-                "right_knee",
-                "right_shoulder",
-                "right_elbow",
-                "right_wrist",
-                "left_hip",
-                "left_knee",
-                "left_shoulder",
-                "left_elbow",
-                "left_wrist",
-            ]
-            .map(String::from)
-            .to_vec(),
+            fall_contact_bodies: Self::humanoid_fall_contact_bodies(),
             contact_fall: true,
             ground_half_extent_m: None,
             max_body_speed: 100.0,
@@ -171,6 +157,27 @@ impl Default for SimConfig {
 }
 
 impl SimConfig {
+    /// The default fall-contact list: DeepMimic's humanoid's bodies but the ankles.
+    pub fn humanoid_fall_contact_bodies() -> Vec<String> {
+        [
+            "root",
+            "chest",
+            "neck",
+            "right_hip",
+            "right_knee",
+            "right_shoulder",
+            "right_elbow",
+            "right_wrist",
+            "left_hip",
+            "left_knee",
+            "left_shoulder",
+            "left_elbow",
+            "left_wrist",
+        ]
+        .map(String::from)
+        .to_vec()
+    }
+
     /// Physics steps per control step (`sim_hz / control_hz`), checked to be a whole number.
     pub fn substeps(&self) -> Result<usize> {
         if !(self.control_hz.is_finite() && self.control_hz > 0.0) {

@@ -19,7 +19,7 @@
 //! *positions* (`err = |Δp_com|²`), and there is no root term.
 
 use glam::Vec3;
-use motion::math::{heading_rot, quat_angle};
+use motion::math::{along_axis, heading_rot, quat_angle};
 use motion::{Character, JointKind};
 
 use crate::config::{RewardConfig, RewardFormula, RewardTermValues};
@@ -121,8 +121,9 @@ impl RewardModel {
                     let a = motion::math::wrap_angle(
                         reference.revolute_angle(character, j) - sim.revolute_angle(character, j),
                     );
-                    let dw =
-                        reference.local_ang_vel(character, j).z - sim.local_ang_vel(character, j).z;
+                    let axis = character.joints[j].axis;
+                    let dw = along_axis(reference.local_ang_vel(character, j), axis)
+                        - along_axis(sim.local_ang_vel(character, j), axis);
                     (a * a, dw * dw)
                 }
                 JointKind::Fixed => (0.0, 0.0),

@@ -99,10 +99,10 @@ impl CharState {
         }
     }
 
-    /// A revolute joint's angle about its local z axis (rad).
+    /// A revolute joint's angle about its axis (rad).
     pub fn revolute_angle(&self, character: &Character, j: usize) -> f32 {
         debug_assert_eq!(character.joints[j].kind, JointKind::Revolute);
-        twist_angle(self.local_rot(character, j), Vec3::Z)
+        twist_angle(self.local_rot(character, j), character.joints[j].axis)
     }
 
     /// The pose this state stands for, in a motion clip's coordinates: the root joint's

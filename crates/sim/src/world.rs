@@ -6,11 +6,14 @@
 //! - the character is one reduced-coordinate multibody: a free root, spherical and revolute
 //!   joints; a fixed joint becomes an extra collider on its parent's link;
 //! - each rigid body's frame is its joint frame (the root's: its centre of mass, see
-//!   `root_link_com_m`); its collider sits at the body offset and carries the body's mass
-//!   (inertia from the shape);
-//! - revolute joints turn about local z with hard limits; spherical joints have none;
+//!   `root_link_com_m`); its colliders sit at the body offset (each shape where the body puts
+//!   it) and carry the shapes' masses (inertia from the shapes); a massless link between two
+//!   hinges of an imported body has none;
+//! - revolute joints turn about their axis (z for DeepMimic's characters) with hard limits;
+//!   spherical joints have none;
 //! - friction pairs multiply (0.9 × 0.9 = 0.81, as Bullet), restitution 0, no sleeping,
-//!   parent–child contacts off, other self-contacts on, a static half-space ground at y = 0;
+//!   parent–child contacts off (across massless links too) and the character's contact
+//!   exclusions, other self-contacts on, a static half-space ground at y = 0;
 //! - rapier's default joint damping (0.1 on angular DoFs) is zeroed; PD sets its own.
 
 use glam::{Quat, Vec3};
@@ -51,6 +54,12 @@ struct JointSlot {
     kp: f32,
     kd: f32,
     torque_limit_nm: Option<f32>,
+    /// A revolute joint's axis, in its parent's frame as in its own (z otherwise).
+    axis: Vec3,
+    /// A revolute joint's passive spring toward angle 0 (N·m/rad).
+    passive_stiffness_nm_per_rad: f32,
+    /// Rotor inertia on each DoF (kg·m²).
+    armature_kg_m2: f32,
 }
 
 /// Torques of the last physics step, for diagnostics and the torque-limit measurement.
@@ -131,9 +140,12 @@ pub struct SimWorld {
     ground_contact: Vec<bool>,
     /// An external force (N) on a body's centre for the next steps: (joint, force).
     push: Option<(usize, Vec3)>,
+    /// Contacts turned off beyond parent and child.
+    contact_filter: contact_filter::ContactFilter,
 }
 
 mod build;
+mod contact_filter;
 
 impl SimWorld {
     /// The character's mass (kg) as rapier sees it: the sum over its rigid bodies.
@@ -358,7 +370,9 @@ impl SimWorld {
                 let tau_local = if dofs == 3 {
                     slot.kp * scale * error
                 } else {
-                    Vec3::new(0.0, 0.0, slot.kp * scale * error.x)
+                    // The passive spring pulls toward angle 0, beside the clamped P torque.
+                    let passive = slot.passive_stiffness_nm_per_rad * coords[3];
+                    motion::math::hinge_ang_vel(slot.axis, slot.kp * scale * error.x - passive)
                 };
                 let parent_rot = w
                     .bodies
@@ -371,11 +385,23 @@ impl SimWorld {
                 if let Some(rb) = w.bodies.get_mut(slot.parent_body) {
                     rb.add_torque(-tau_world, false);
                 }
-            } else {
+            } else if slot.passive_stiffness_nm_per_rad == 0.0 {
                 for i in 0..dofs {
                     link.joint
                         .set_spring(3 + i, slot.kp * scale, coords[3 + i] + error[i]);
                 }
+                let damping = mb.damping_mut();
+                for i in 0..dofs {
+                    damping[slot.assembly_id + i] = slot.kd * scale;
+                }
+            } else {
+                // A revolute joint with a passive spring toward 0: one implicit spring of both
+                // stiffnesses whose rest angle is their weighted mean, exactly the sum of the
+                // two linear springs.
+                let kp = slot.kp * scale;
+                let k = kp + slot.passive_stiffness_nm_per_rad;
+                let rest = kp * (coords[3] + error.x) / k;
+                link.joint.set_spring(3, k, rest);
                 let damping = mb.damping_mut();
                 for i in 0..dofs {
                     damping[slot.assembly_id + i] = slot.kd * scale;
@@ -405,7 +431,11 @@ impl SimWorld {
             rb.add_force_at_point(force, point, true);
             Some(slot.body)
         });
-        self.world.step();
+        if self.contact_filter.is_empty() {
+            self.world.step();
+        } else {
+            self.world.step_with_events(&self.contact_filter, &());
+        }
         // User forces persist in rapier until reset; the PD never uses forces, and explicit
         // P torques are re-set before every step, so clearing both here is safe.
         if let Some(body) = pushed

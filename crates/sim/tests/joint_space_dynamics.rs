@@ -12,7 +12,10 @@
 //! The generalized coordinates are the simulation's (see `SimWorld::set_state`): a free root's
 //! DoFs are its centre of mass's linear velocity and its angular velocity, in world axes; a
 //! spherical joint's are the child's angular velocity relative to its parent, in the parent's
-//! frame; a revolute joint's is the angle rate about the parent frame's z axis.
+//! frame; a revolute joint's is the angle rate about its axis in the parent's frame (z for the
+//! humanoid). The same checks run on dm_control's CMU humanoid as imported (hinges about
+//! tilted axes, chains of hinges through massless links, several shapes per body, an
+//! ellipsoid's hull, armature on every hinge, which adds to the mass matrix's diagonal).
 #![allow(clippy::unwrap_used, clippy::expect_used, reason = "test code")]
 #![allow(
     clippy::needless_range_loop,
@@ -200,7 +203,9 @@ impl Reference {
                         let axes: Vec<DVec3> = if joint.kind == JointKind::Spherical {
                             vec![r_parent.x_axis, r_parent.y_axis, r_parent.z_axis]
                         } else {
-                            vec![r_parent.z_axis]
+                            // The hinge's axis is the same in the parent's frame as in its own
+                            // (frames are aligned at rest).
+                            vec![r_parent * d(joint.axis)]
                         };
                         for (k, a) in axes.into_iter().enumerate() {
                             list.push((
@@ -363,8 +368,8 @@ fn random_state(c: &Character, rng: &mut Pcg64Mcg) -> (Pose, PoseVel) {
     (pose, vel)
 }
 
-fn check(root_mode: RootMode, cases: usize) {
-    let c = common::humanoid();
+fn check(c: &Character, root_mode: RootMode, cases: usize) {
+    let c = c.clone();
     let mut world = SimWorld::new(&c, &SimConfig::default(), root_mode).unwrap();
     let mut kin = Kinematics::new(&c);
     let mut rng = Pcg64Mcg::seed_from_u64(20261224);
@@ -377,7 +382,17 @@ fn check(root_mode: RootMode, cases: usize) {
         let dyn_ = world.joint_space_dynamics().unwrap();
         let n = dyn_.ndofs;
         let reference = Reference::new(&c, &dyn_);
-        let m_ref = reference.mass_matrix(n);
+        let mut m_ref = reference.mass_matrix(n);
+        // Armature (rotor inertia) adds to its DoFs' diagonal entries (MuJoCo's definition).
+        for (j, joint) in c.joints.iter().enumerate() {
+            if let (Some(first), JointKind::Spherical | JointKind::Revolute) =
+                (dyn_.first_dof[j], joint.kind)
+            {
+                for k in first..first + joint.kind.dof() {
+                    m_ref[k + k * n] += f64::from(joint.armature_kg_m2);
+                }
+            }
+        }
         let qdot: Vec<f64> = dyn_.velocity.iter().map(|&x| f64::from(x)).collect();
         let b_ref = reference.bias(n, &qdot, d(dyn_.gravity_m_per_s2));
 
@@ -448,10 +463,21 @@ fn check(root_mode: RootMode, cases: usize) {
 
 #[test]
 fn free_root_matches_composite_rigid_body_and_newton_euler() {
-    check(RootMode::Free, 200);
+    check(&common::humanoid(), RootMode::Free, 200);
 }
 
 #[test]
 fn pinned_root_matches_composite_rigid_body_and_newton_euler() {
-    check(RootMode::Pinned, 100);
+    check(&common::humanoid(), RootMode::Pinned, 100);
+}
+
+#[test]
+fn imported_cmu_humanoid_matches_composite_rigid_body_and_newton_euler() {
+    let Some(c) =
+        common::cmu_humanoid("imported_cmu_humanoid_matches_composite_rigid_body_and_newton_euler")
+    else {
+        return;
+    };
+    check(&c, RootMode::Free, 100);
+    check(&c, RootMode::Pinned, 50);
 }

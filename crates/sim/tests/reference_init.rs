@@ -89,7 +89,7 @@ fn reset_copies_the_reference_and_lifts_out_of_the_ground() {
         let mut lowest = f32::INFINITY;
         for j in 0..c.num_joints() {
             let t = motion::Transform::new(s.body_pos_m[j], s.body_rot[j]);
-            lowest = lowest.min(c.bodies[j].shape.lowest_y(&t));
+            lowest = lowest.min(c.bodies[j].lowest_y(&t));
         }
         assert!(lowest >= 0.001 - 1e-5, "lowest point {lowest} m");
         // Phase = t / 1.2666 s (walk duration, docs/DEEPMIMIC.md §3).

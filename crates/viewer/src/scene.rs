@@ -114,7 +114,16 @@ pub fn character_items(
                 .tint_rgb
                 .unwrap_or([body.color_rgba[0], body.color_rgba[1], body.color_rgba[2]]);
         let color = [rgb[0], rgb[1], rgb[2], body.color_rgba[3] * style.alpha];
-        shape_items(&body.shape, pos, rot, color, out);
+        for s in &body.shapes {
+            let t = s.body_from_shape;
+            shape_items(
+                &s.shape,
+                pos + rot * t.translation,
+                rot * t.rotation,
+                color,
+                out,
+            );
+        }
     }
 }
 
@@ -159,6 +168,9 @@ fn shape_items(shape: &Shape, pos: Vec3, rot: Quat, color: [f32; 4], out: &mut V
                 color,
             ));
         }
+        Shape::Ellipsoid { radii_m } => {
+            out.push(Item::new(Mesh::Sphere, place(radii_m, Vec3::ZERO), color));
+        }
     }
 }
 
@@ -169,7 +181,17 @@ fn footprint_radius_m(shape: &Shape) -> f32 {
         Shape::Capsule { radius_m, length_m } => radius_m + 0.25 * length_m,
         Shape::Cylinder { radius_m, length_m } => radius_m + 0.25 * length_m,
         Shape::Box { size_m } => 0.5 * size_m.x.max(size_m.z),
+        Shape::Ellipsoid { radii_m } => radii_m.x.max(radii_m.z),
     }
+}
+
+/// A rough horizontal size of a body (m), for its shadow: its largest shape's, and the
+/// offset of that shape from the body's centre (0 for a massless link, which casts none).
+fn body_footprint_radius_m(body: &motion::Body) -> f32 {
+    body.shapes
+        .iter()
+        .map(|s| footprint_radius_m(&s.shape) + s.body_from_shape.translation.length())
+        .fold(0.0, f32::max)
 }
 
 /// Height of shadows and markers above the ground (m), enough to win the depth test.
@@ -185,7 +207,10 @@ pub fn shadow_items(character: &Character, state: &CharState, offset_m: Vec3, ou
         if strength <= 0.0 {
             continue;
         }
-        let r = footprint_radius_m(&body.shape) * (1.0 + 0.3 * height);
+        let r = body_footprint_radius_m(body) * (1.0 + 0.3 * height);
+        if r <= 0.0 {
+            continue;
+        }
         out.push(Item::new(
             Mesh::Cylinder,
             Mat4::from_scale_rotation_translation(
@@ -281,7 +306,8 @@ mod tests {
         let expected: usize = c
             .bodies
             .iter()
-            .map(|b| match b.shape {
+            .flat_map(|b| &b.shapes)
+            .map(|s| match s.shape {
                 Shape::Capsule { .. } => 3,
                 _ => 1,
             })

@@ -222,6 +222,7 @@ pub fn parse_character(
         joints,
         bodies,
         mirror_pairs,
+        contact_exclusions: Vec::new(),
     };
     character.validate(char_source)?;
     Ok(character)
@@ -329,12 +330,15 @@ fn parse_joint(i: usize, jd: &JointDef, char_source: &str) -> Result<Joint> {
         kind,
         parent,
         offset_m,
+        axis: Vec3::Z,
         limits_rad,
         torque_limit_nm,
         pose_weight: jd.diff_weight as f32,
         end_effector: jd.is_end_effector != 0,
         kp_nm_per_rad: 0.0,
         kd_nm_s_per_rad: 0.0,
+        passive_stiffness_nm_per_rad: 0.0,
+        armature_kg_m2: 0.0,
     })
 }
 
@@ -388,10 +392,8 @@ fn parse_body(i: usize, bd: &BodyDef, char_source: &str) -> Result<Body> {
             ));
         }
     };
+    let offset_m = Vec3::new(bd.attach_x as f32, bd.attach_y as f32, bd.attach_z as f32);
     Ok(Body {
-        shape,
-        offset_m: Vec3::new(bd.attach_x as f32, bd.attach_y as f32, bd.attach_z as f32),
-        mass_kg: bd.mass as f32,
         fall_contact: bd.enable_fall_contact != 0,
         color_rgba: [
             bd.color_r as f32,
@@ -399,6 +401,7 @@ fn parse_body(i: usize, bd: &BodyDef, char_source: &str) -> Result<Body> {
             bd.color_b as f32,
             bd.color_a as f32,
         ],
+        ..Body::single(shape, offset_m, bd.mass as f32)
     })
 }
 

@@ -19,7 +19,7 @@ pub const TORQUE_LIMIT_ERROR_RAD: f32 = 0.3;
 /// chest, neck-to-hip range.
 pub const SPHERICAL_LIMIT_RAD: f32 = 1.2;
 
-/// Moment of inertia (kg·m²) of each joint's subtree about the joint, at rest: each body's own
+/// Moment of inertia (kg·m²) of each joint's subtree about the joint, at rest: each shape's own
 /// largest principal moment plus its mass at its centre's distance from the joint. One pass
 /// from the leaves up: with M = Σm, S = Σm·c and Q = Σ(I + m·|c|²) over a subtree, the sum
 /// about the joint at p is Q − 2p·S + |p|²M.
@@ -34,11 +34,15 @@ pub fn subtree_inertias_kg_m2(character: &Character) -> Vec<f32> {
     let mut second = vec![0.0_f64; n];
     for i in 0..n {
         let body = &character.bodies[i];
-        let m = f64::from(body.mass_kg);
-        let c = wide(origins[i] + body.offset_m);
-        mass[i] = m;
-        first[i] = [m * c[0], m * c[1], m * c[2]];
-        second[i] = f64::from(own_inertia_kg_m2(body.shape, body.mass_kg)) + m * dot(c, c);
+        for s in &body.shapes {
+            let m = f64::from(s.mass_kg);
+            let c = wide(origins[i] + body.offset_m + s.body_from_shape.translation);
+            mass[i] += m;
+            for (sum, v) in first[i].iter_mut().zip(c) {
+                *sum += m * v;
+            }
+            second[i] += f64::from(own_inertia_kg_m2(s.shape, s.mass_kg)) + m * dot(c, c);
+        }
     }
     // Parents come before children: adding each joint into its parent from the last one up
     // leaves every subtree's sums at its root joint.
@@ -85,6 +89,10 @@ fn own_inertia_kg_m2(shape: Shape, mass_kg: f32) -> f32 {
         Shape::Cylinder { radius_m, length_m } => cylinder(mass_kg, radius_m, length_m),
         Shape::Capsule { radius_m, length_m } => {
             cylinder(mass_kg, radius_m, length_m + 2.0 * radius_m)
+        }
+        Shape::Ellipsoid { radii_m } => {
+            let s = radii_m * radii_m;
+            0.2 * mass_kg * (s.x + s.y).max(s.y + s.z).max(s.x + s.z)
         }
     }
 }
@@ -170,7 +178,8 @@ pub fn fill_reward_roles(character: &mut Character) {
             1.0
         };
         joint.end_effector = paired[i] && !has_child[i];
-        character.bodies[i].fall_contact = !paired[i];
+        // A massless link between hinges has no shape to touch the ground with.
+        character.bodies[i].fall_contact = !paired[i] && !character.bodies[i].shapes.is_empty();
     }
     character.mirror_pairs = pairs;
 }
@@ -227,5 +236,10 @@ body = { shape = "sphere", radius_m = 0.5, offset_m = [0.0, -1.0, 0.0], mass_kg 
             length_m: 3.0,
         };
         assert!((own_inertia_kg_m2(c, 12.0) - 12.0).abs() < 1e-5);
+        // Ellipsoid radii 1, 2, 3 of 5 kg: m/5·(b² + c²) = 4 + 9 = 13.
+        let e = Shape::Ellipsoid {
+            radii_m: Vec3::new(1.0, 2.0, 3.0),
+        };
+        assert!((own_inertia_kg_m2(e, 5.0) - 13.0).abs() < 1e-5);
     }
 }

@@ -245,7 +245,7 @@ fn build(
             let q = if j == 0 {
                 pose.root_rot
             } else {
-                pose.joints[j].local_rot()
+                pose.joints[j].local_rot(character.joints[j].axis)
             };
             let a = euler_zyx_deg(q, previous[j]);
             previous[j] = Some(a);

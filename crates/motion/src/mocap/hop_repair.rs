@@ -422,9 +422,13 @@ fn hermite_pose(a: &Pose, va: &PoseVel, b: &Pose, vb: &PoseVel, t_secs: f32, u: 
         .zip(&b.joints)
         .zip(va.joints.iter().zip(&vb.joints))
         .map(|((ca, cb), (ra, rb))| match (*ca, *cb) {
-            (JointCoord::Rotation(qa), JointCoord::Rotation(qb)) => {
-                JointCoord::Rotation(rot(qa, ra.local_ang_vel(), qb, rb.local_ang_vel()))
-            }
+            // A spherical joint's rate is its angular velocity: no hinge axis is involved.
+            (JointCoord::Rotation(qa), JointCoord::Rotation(qb)) => JointCoord::Rotation(rot(
+                qa,
+                ra.local_ang_vel(Vec3::Z),
+                qb,
+                rb.local_ang_vel(Vec3::Z),
+            )),
             (JointCoord::Angle(x), JointCoord::Angle(y)) => {
                 let rate = |r: &JointRate| match *r {
                     JointRate::Angle(v) => v,

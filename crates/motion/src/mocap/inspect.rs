@@ -176,10 +176,10 @@ pub fn ground_stats(character: &Character, clip: &MotionClip) -> Result<(Vec<Foo
     for (pose, vel) in clip.frames().iter().zip(clip.frame_vels()) {
         k.compute_with_vel(character, pose, vel);
         for (b, body) in character.bodies.iter().enumerate() {
-            penetration = penetration.max(-body.shape.lowest_y(&k.world_from_body[b]));
+            penetration = penetration.max(-body.lowest_y(&k.world_from_body[b]));
         }
         for (i, &f) in feet.iter().enumerate() {
-            let y = character.bodies[f].shape.lowest_y(&k.world_from_body[f]);
+            let y = character.bodies[f].lowest_y(&k.world_from_body[f]);
             lowest[i] = lowest[i].min(y);
             if y < CONTACT_HEIGHT_M && k.body_lin_vel_m_per_s[f].length() < CONTACT_SPEED_M_PER_S {
                 contact_sum[i] += y;
@@ -243,7 +243,7 @@ pub fn inspect(character: &Character, clip: &MotionClip) -> Result<ClipReport> {
             let peak = clip
                 .frame_vels()
                 .iter()
-                .map(|v| v.joints[j].local_ang_vel().length())
+                .map(|v| v.joints[j].local_ang_vel(joint.axis).length())
                 .fold(0.0_f32, f32::max);
             (joint.name.clone(), peak)
         })

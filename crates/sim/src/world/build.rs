@@ -1,14 +1,15 @@
 //! Building a [`SimWorld`]: the physics world and its ground, one rigid body (or extra
 //! collider) per joint, the multibody's link ids, and the joints' damping.
 
-use glam::Vec3;
+use glam::{Quat, Vec3};
 use motion::{Character, Joint, JointKind, Kinematics, Pose, PoseVel, Shape};
 use rapier3d::prelude::{
-    CoefficientCombineRule, ColliderBuilder, ColliderHandle, MultibodyIndex, RevoluteJointBuilder,
-    RigidBodyBuilder, SharedShape, SphericalJointBuilder,
+    ActiveHooks, CoefficientCombineRule, ColliderBuilder, ColliderHandle, MultibodyIndex,
+    RevoluteJointBuilder, RigidBodyBuilder, SharedShape, SphericalJointBuilder,
 };
 use rapier3d::prelude::{PhysicsWorld, Pose as RPose};
 
+use super::contact_filter::ContactFilter;
 use super::{GROUND_USER_DATA, JointSlot, RootMode, SimWorld};
 use crate::config::SimConfig;
 use crate::error::{Error, Result};
@@ -45,6 +46,7 @@ impl SimWorld {
         }
         let multibody = assign_link_ids(&w, &mut slots)?;
         set_up_multibody(&mut w, multibody, &mut slots, config.tuning.self_collisions)?;
+        let contact_filter = contact_filter(&mut w, character, &slots);
 
         let n = character.num_joints();
         let mut out = Self {
@@ -60,6 +62,7 @@ impl SimWorld {
             last_scale: vec![1.0; n],
             ground_contact: vec![false; n],
             push: None,
+            contact_filter,
         };
         let vel = PoseVel::zero(character);
         kin.compute_with_vel(character, &rest, &vel);
@@ -96,8 +99,8 @@ fn insert_ground(w: &mut PhysicsWorld, config: &SimConfig) -> ColliderHandle {
     )
 }
 
-fn collider_for(shape: &Shape) -> ColliderBuilder {
-    match *shape {
+fn collider_for(shape: &Shape) -> Result<ColliderBuilder> {
+    Ok(match *shape {
         Shape::Sphere { radius_m } => ColliderBuilder::ball(radius_m),
         Shape::Capsule { radius_m, length_m } => {
             ColliderBuilder::capsule_y(0.5 * length_m, radius_m)
@@ -108,7 +111,79 @@ fn collider_for(shape: &Shape) -> ColliderBuilder {
         Shape::Cylinder { radius_m, length_m } => {
             ColliderBuilder::cylinder(0.5 * length_m, radius_m)
         }
+        Shape::Ellipsoid { radii_m } => ColliderBuilder::convex_hull(&ellipsoid_points(radii_m))
+            .ok_or_else(|| {
+                Error::Mismatch(format!(
+                    "rapier refused the convex hull of the ellipsoid of radii {radii_m}"
+                ))
+            })?,
+    })
+}
+
+/// Latitude rings (poles excluded) and points per ring of an ellipsoid's convex hull.
+const ELLIPSOID_RINGS: usize = 7;
+const ELLIPSOID_SEGMENTS: usize = 16;
+
+/// Points on the ellipsoid of these radii, for its convex hull: the two poles and
+/// [`ELLIPSOID_RINGS`] rings of [`ELLIPSOID_SEGMENTS`] points, evenly spaced in latitude and
+/// longitude (rapier has no ellipsoid). The hull's volume is 94% of the ellipsoid's; the mass
+/// is the body's either way, and its inertia is the hull's.
+fn ellipsoid_points(radii_m: Vec3) -> Vec<Vec3> {
+    use std::f32::consts::{PI, TAU};
+    let mut out = vec![
+        Vec3::new(0.0, radii_m.y, 0.0),
+        Vec3::new(0.0, -radii_m.y, 0.0),
+    ];
+    for i in 1..=ELLIPSOID_RINGS {
+        let lat = PI * i as f32 / (ELLIPSOID_RINGS + 1) as f32;
+        for k in 0..ELLIPSOID_SEGMENTS {
+            let lon = TAU * k as f32 / ELLIPSOID_SEGMENTS as f32;
+            let unit = Vec3::new(lat.sin() * lon.cos(), lat.cos(), lat.sin() * lon.sin());
+            out.push(unit * radii_m);
+        }
     }
+    out
+}
+
+/// The pairs of rigid bodies whose contacts are filtered out (see [`ContactFilter`]): the
+/// character's exclusions, and each body with shapes and its nearest ancestor with shapes
+/// where massless links lie between them. The colliders of those bodies ask the filter.
+fn contact_filter(
+    w: &mut PhysicsWorld,
+    character: &Character,
+    slots: &[JointSlot],
+) -> ContactFilter {
+    let massless = |j: usize| character.bodies[j].shapes.is_empty();
+    let mut pairs: Vec<_> = character
+        .contact_exclusions
+        .iter()
+        .map(|&(a, b)| (slots[a].body, slots[b].body))
+        .collect();
+    for (j, joint) in character.joints.iter().enumerate() {
+        if massless(j) {
+            continue;
+        }
+        let mut ancestor = joint.parent;
+        let mut skipped = false;
+        while let Some(a) = ancestor
+            && massless(a)
+        {
+            skipped = true;
+            ancestor = character.joints[a].parent;
+        }
+        if let (true, Some(a)) = (skipped, ancestor) {
+            pairs.push((slots[j].body, slots[a].body));
+        }
+    }
+    let filter = ContactFilter::new(pairs);
+    if !filter.is_empty() {
+        for (_, collider) in w.colliders.iter_mut() {
+            if collider.parent().is_some_and(|b| filter.involves(b)) {
+                collider.set_active_hooks(ActiveHooks::FILTER_CONTACT_PAIRS);
+            }
+        }
+    }
+    filter
 }
 
 /// The centre of mass (m, in the root joint's frame) of the root's body and of the bodies
@@ -164,8 +239,8 @@ impl Links<'_> {
         slots: &[JointSlot],
     ) -> Result<JointSlot> {
         match (joint.kind, joint.parent.and_then(|p| slots.get(p))) {
-            (JointKind::Free, None) if joint.parent.is_none() => Ok(self.insert_root(w, j)),
-            (JointKind::Fixed, Some(parent)) => Ok(self.insert_fixed(w, j, joint, parent)),
+            (JointKind::Free, None) if joint.parent.is_none() => self.insert_root(w, j),
+            (JointKind::Fixed, Some(parent)) => self.insert_fixed(w, j, joint, parent),
             (JointKind::Spherical | JointKind::Revolute, Some(parent)) => {
                 self.insert_actuated(w, j, joint, parent)
             }
@@ -182,19 +257,38 @@ impl Links<'_> {
         }
     }
 
-    /// Body `j`'s collider: its shape and mass, the ground's friction rule, tagged with `j`.
-    fn collider(&self, j: usize) -> ColliderBuilder {
-        let body = &self.character.bodies[j];
-        collider_for(&body.shape)
-            .mass(body.mass_kg)
-            .friction(self.config.friction)
-            .friction_combine_rule(CoefficientCombineRule::Multiply)
-            .restitution(0.0)
-            .user_data(j as u128)
+    /// Inserts body `j`'s colliders on rigid body `rb`, the body frame at `body_local_m` in
+    /// it: each shape with its mass (inertia from the shape), the ground's friction rule,
+    /// tagged with `j`. A massless link has none.
+    fn insert_colliders(
+        &self,
+        w: &mut PhysicsWorld,
+        j: usize,
+        rb: rapier3d::prelude::RigidBodyHandle,
+        body_local_m: Vec3,
+    ) -> Result<()> {
+        for s in &self.character.bodies[j].shapes {
+            let t = s.body_from_shape;
+            let builder = collider_for(&s.shape)?
+                .mass(s.mass_kg)
+                .friction(self.config.friction)
+                .friction_combine_rule(CoefficientCombineRule::Multiply)
+                .restitution(0.0)
+                .user_data(j as u128);
+            // A shape centred on its body frame and not turned (DeepMimic's characters) is
+            // placed exactly as it always was.
+            let builder = if t.translation == Vec3::ZERO && t.rotation == Quat::IDENTITY {
+                builder.translation(body_local_m)
+            } else {
+                builder.position(RPose::from_parts(body_local_m + t.translation, t.rotation))
+            };
+            w.insert_collider(builder, Some(rb));
+        }
+        Ok(())
     }
 
     /// The free root: a rigid body whose frame sits at the root link's centre of mass.
-    fn insert_root(&self, w: &mut PhysicsWorld, j: usize) -> JointSlot {
+    fn insert_root(&self, w: &mut PhysicsWorld, j: usize) -> Result<JointSlot> {
         let t = self.kin.world_from_joint[j];
         let builder = match self.root_mode {
             RootMode::Free => RigidBodyBuilder::dynamic(),
@@ -209,8 +303,8 @@ impl Links<'_> {
                 .can_sleep(false),
         );
         let body_local_m = self.character.bodies[j].offset_m - self.root_com_m;
-        w.insert_collider(self.collider(j).translation(body_local_m), Some(rb));
-        JointSlot {
+        self.insert_colliders(w, j, rb, body_local_m)?;
+        Ok(JointSlot {
             kind: JointKind::Free,
             body: rb,
             link_id: 0,
@@ -221,7 +315,10 @@ impl Links<'_> {
             kp: 0.0,
             kd: 0.0,
             torque_limit_nm: None,
-        }
+            axis: Vec3::Z,
+            passive_stiffness_nm_per_rad: 0.0,
+            armature_kg_m2: 0.0,
+        })
     }
 
     /// A fixed joint: an extra collider on its parent's rigid body.
@@ -231,14 +328,11 @@ impl Links<'_> {
         j: usize,
         joint: &Joint,
         parent: &JointSlot,
-    ) -> JointSlot {
+    ) -> Result<JointSlot> {
         let joint_local_m = parent.joint_local_m + joint.offset_m;
         let body_local_m = joint_local_m + self.character.bodies[j].offset_m;
-        w.insert_collider(
-            self.collider(j).translation(body_local_m),
-            Some(parent.body),
-        );
-        JointSlot {
+        self.insert_colliders(w, j, parent.body, body_local_m)?;
+        Ok(JointSlot {
             kind: JointKind::Fixed,
             body: parent.body,
             link_id: parent.link_id,
@@ -249,11 +343,14 @@ impl Links<'_> {
             kp: 0.0,
             kd: 0.0,
             torque_limit_nm: None,
-        }
+            axis: Vec3::Z,
+            passive_stiffness_nm_per_rad: 0.0,
+            armature_kg_m2: 0.0,
+        })
     }
 
     /// A spherical or revolute joint: its own rigid body, linked to its parent's by a
-    /// multibody joint (revolute: about local z, with the character's limits).
+    /// multibody joint (revolute: about the joint's axis, with the character's limits).
     fn insert_actuated(
         &self,
         w: &mut PhysicsWorld,
@@ -268,7 +365,7 @@ impl Links<'_> {
                 .can_sleep(false),
         );
         let body_offset_m = self.character.bodies[j].offset_m;
-        w.insert_collider(self.collider(j).translation(body_offset_m), Some(rb));
+        self.insert_colliders(w, j, rb, body_offset_m)?;
         let anchor1 = parent.joint_local_m + joint.offset_m;
         let handle = if joint.kind == JointKind::Spherical {
             w.insert_multibody_joint(
@@ -280,7 +377,7 @@ impl Links<'_> {
                     .contacts_enabled(false),
             )
         } else {
-            let mut b = RevoluteJointBuilder::new(Vec3::Z)
+            let mut b = RevoluteJointBuilder::new(joint.axis)
                 .local_anchor1(anchor1)
                 .local_anchor2(Vec3::ZERO)
                 .contacts_enabled(false);
@@ -308,6 +405,9 @@ impl Links<'_> {
             kp: joint.kp_nm_per_rad,
             kd: joint.kd_nm_s_per_rad,
             torque_limit_nm: joint.torque_limit_nm,
+            axis: joint.axis,
+            passive_stiffness_nm_per_rad: joint.passive_stiffness_nm_per_rad,
+            armature_kg_m2: joint.armature_kg_m2,
         })
     }
 }
@@ -352,8 +452,8 @@ fn assign_link_ids(w: &PhysicsWorld, slots: &mut [JointSlot]) -> Result<Multibod
     Ok(multibody)
 }
 
-/// Settles the root's DoFs, reads the assembly ids, and replaces rapier's default joint
-/// damping (0.1 on angular DoFs) by each joint's kd.
+/// Settles the root's DoFs, reads the assembly ids, replaces rapier's default joint damping
+/// (0.1 on angular DoFs) by each joint's kd, and sets each joint's armature.
 fn set_up_multibody(
     w: &mut PhysicsWorld,
     multibody: MultibodyIndex,
@@ -389,6 +489,7 @@ fn set_up_multibody(
         };
         for i in 0..n {
             mb.damping_mut()[slot.assembly_id + i] = slot.kd;
+            mb.armature_mut()[slot.assembly_id + i] = slot.armature_kg_m2;
         }
     }
     Ok(())

@@ -18,6 +18,18 @@ pub fn humanoid() -> Character {
     motion::character_toml::load(&repo_root().join("data/characters/humanoid3d.toml")).unwrap()
 }
 
+/// dm_control's CMU humanoid imported from the file the set-up fetches; `None` after printing
+/// why the test is skipped when it is absent.
+pub fn cmu_humanoid(test: &str) -> Option<Character> {
+    let xml = test_data::imported_character(test, "dm_control/suite/humanoid_CMU.xml")?;
+    let options = motion::import::ImportOptions::default();
+    Some(
+        motion::import::import_file(&xml, &options)
+            .unwrap()
+            .character,
+    )
+}
+
 /// A DeepMimic humanoid clip by short name (`walk`, `run`, …): the copy `scripts/setup-data.sh`
 /// extracts into data/motions, else the shared data set's; `None` after printing why the
 /// test is skipped when neither exists.

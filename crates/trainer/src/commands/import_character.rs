@@ -21,10 +21,21 @@ pub struct Args {
     scale: f32,
     /// The file's up axis: x, y, z, -x, -y or -z (MJCF and URDF are z-up by convention;
     /// pybullet's humanoid.urdf is y-up).
-    #[arg(long, value_name = "AXIS", default_value = "z")]
+    #[arg(
+        long,
+        value_name = "AXIS",
+        default_value = "z",
+        allow_hyphen_values = true
+    )]
     up: Axis,
-    /// The way the character faces in the file (becomes the project's +x).
-    #[arg(long, value_name = "AXIS", default_value = "x")]
+    /// The way the character faces in the file (becomes the project's +x; dm_control's CMU
+    /// humanoid faces -y).
+    #[arg(
+        long,
+        value_name = "AXIS",
+        default_value = "x",
+        allow_hyphen_values = true
+    )]
     forward: Axis,
 }
 
@@ -38,8 +49,14 @@ pub fn run(args: &Args) -> Result<()> {
     let imported = import_file(&args.file, &options)?;
     let c = &imported.character;
     let count = |k: JointKind| c.joints.iter().filter(|j| j.kind == k).count();
+    let massless = c.bodies.iter().filter(|b| b.shapes.is_empty()).count();
+    let links = if massless > 0 {
+        format!("; {massless} massless links in chains of hinges")
+    } else {
+        String::new()
+    };
     println!(
-        "{}: {} bodies ({} spherical, {} revolute, {} fixed joints), {} DoF, {:.3} kg",
+        "{}: {} bodies ({} spherical, {} revolute, {} fixed joints{links}), {} DoF, {:.3} kg",
         args.file.display(),
         c.joints.len(),
         count(JointKind::Spherical),

@@ -292,10 +292,10 @@ pub fn retarget(
                     let local = desired.map_or(Quat::IDENTITY, |d| parent.conjugate() * d);
                     let coord = match joint.kind {
                         JointKind::Spherical => JointCoord::Rotation(local),
-                        JointKind::Revolute => JointCoord::Angle(twist_angle(local, Vec3::Z)),
+                        JointKind::Revolute => JointCoord::Angle(twist_angle(local, joint.axis)),
                         JointKind::Fixed | JointKind::Free => JointCoord::None,
                     };
-                    achieved[j] = parent * coord.local_rot();
+                    achieved[j] = parent * coord.local_rot(joint.axis);
                     pose.joints[j] = coord;
                 }
             }
