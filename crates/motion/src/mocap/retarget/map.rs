@@ -8,6 +8,15 @@
 //! chest = "Chest2"
 //! right_hip = "RightHip"
 //! ```
+//!
+//! The legs (hip, knee, ankle joints of the character, right and left) scale the take; they
+//! default to DeepMimic's humanoid's `right_hip`, `right_knee`, ... and another character names
+//! its own:
+//! ```toml
+//! [legs]
+//! right = ["rfemur", "rtibia", "rfoot"]
+//! left = ["lfemur", "ltibia", "lfoot"]
+//! ```
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -25,13 +34,31 @@ pub struct JointMap {
     pub pairs: Vec<(usize, usize)>,
     /// The naming scheme the map was guessed from, when it was guessed.
     pub scheme: Option<&'static str>,
+    /// The character's legs (hip, knee, ankle; right, then left), when the file names them;
+    /// `None`: DeepMimic's humanoid's names.
+    pub legs: Option<[[usize; 3]; 2]>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct MapFile {
     joints: BTreeMap<String, String>,
+    #[serde(default)]
+    legs: Option<LegsFile>,
 }
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LegsFile {
+    right: [String; 3],
+    left: [String; 3],
+}
+
+/// DeepMimic's humanoid's legs: hip, knee, ankle; right, then left.
+pub const HUMANOID_LEGS: [[&str; 3]; 2] = [
+    ["right_hip", "right_knee", "right_ankle"],
+    ["left_hip", "left_knee", "left_ankle"],
+];
 
 impl JointMap {
     /// The BVH joint mapped to character joint `j`.
@@ -67,9 +94,33 @@ impl JointMap {
             pairs.push((c, b));
         }
         pairs.sort_unstable();
+        let legs = match &file.legs {
+            None => None,
+            Some(l) => {
+                let find = |side: &str, k: usize, name: &str| {
+                    character.joint_index(name).ok_or_else(|| {
+                        Error::invalid(
+                            source,
+                            format!("legs.{side}[{k}]"),
+                            format!("the character has no joint '{name}'"),
+                        )
+                    })
+                };
+                let mut out = [[0usize; 3]; 2];
+                for (o, (side, names)) in
+                    out.iter_mut().zip([("right", &l.right), ("left", &l.left)])
+                {
+                    for (k, name) in names.iter().enumerate() {
+                        o[k] = find(side, k, name)?;
+                    }
+                }
+                Some(out)
+            }
+        };
         let map = Self {
             pairs,
             scheme: None,
+            legs,
         };
         map.check(source, character)?;
         Ok(map)
@@ -93,6 +144,7 @@ impl JointMap {
             let map = Self {
                 pairs,
                 scheme: Some("the character's own"),
+                legs: None,
             };
             map.check("--map auto", character)?;
             return Ok(map);
@@ -150,6 +202,7 @@ impl JointMap {
         }
         let map = Self {
             pairs,
+            legs: None,
             scheme: Some(if upleg_style {
                 "Mixamo / CMU (UpLeg, Arm)"
             } else {
@@ -160,18 +213,41 @@ impl JointMap {
         Ok(map)
     }
 
+    /// The legs' joints: the file's, else DeepMimic's humanoid's by name (an error naming the
+    /// first missing one, and the `[legs]` entry that would name them).
+    pub fn leg_joints(&self, character: &Character, source: &str) -> Result<[[usize; 3]; 2]> {
+        if let Some(legs) = self.legs {
+            return Ok(legs);
+        }
+        let mut out = [[0usize; 3]; 2];
+        for (o, names) in out.iter_mut().zip(HUMANOID_LEGS) {
+            for (k, name) in names.iter().enumerate() {
+                o[k] = character.joint_index(name).ok_or_else(|| {
+                    Error::invalid(
+                        source,
+                        "legs",
+                        format!(
+                            "the character has no joint '{name}': name its legs in the map's [legs] (right = [hip, knee, ankle], left = [...])"
+                        ),
+                    )
+                })?;
+            }
+        }
+        Ok(out)
+    }
+
     /// Requires the root and both legs (hip, knee, ankle) to be mapped and no BVH joint to be
     /// used twice.
     fn check(&self, source: &str, character: &Character) -> Result<()> {
-        for need in [
-            "root",
-            "right_hip",
-            "right_knee",
-            "right_ankle",
-            "left_hip",
-            "left_knee",
-            "left_ankle",
-        ] {
+        let legs: Vec<&str> = match self.legs {
+            Some(l) => l
+                .iter()
+                .flatten()
+                .map(|&j| character.joints[j].name.as_str())
+                .collect(),
+            None => HUMANOID_LEGS.iter().flatten().copied().collect(),
+        };
+        for need in std::iter::once("root").chain(legs) {
             if character
                 .joint_index(need)
                 .is_some_and(|j| self.bvh_joint(j).is_none())
@@ -213,6 +289,17 @@ impl JointMap {
                 character.joints[c].name, bvh.joints[b].name
             ));
         }
+        if let Some(legs) = self.legs {
+            let names = |side: [usize; 3]| {
+                side.map(|j| format!("\"{}\"", character.joints[j].name))
+                    .join(", ")
+            };
+            s.push_str(&format!(
+                "\n[legs]\nright = [{}]\nleft = [{}]\n",
+                names(legs[0]),
+                names(legs[1])
+            ));
+        }
         s
     }
 }
@@ -220,6 +307,15 @@ impl JointMap {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn humanoid() -> Character {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../data/characters/humanoid3d.toml"
+        ))
+        .unwrap();
+        crate::character_toml::parse(&text, "humanoid3d.toml").unwrap()
+    }
 
     /// A Mixamo-style hierarchy (names only matter here; one frame of zeros).
     fn mixamo() -> Bvh {
@@ -266,12 +362,7 @@ mod tests {
 
     #[test]
     fn auto_map_understands_mixamo_names() {
-        let text = std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../data/characters/humanoid3d.toml"
-        ))
-        .unwrap();
-        let c = crate::character_toml::parse(&text, "humanoid3d.toml").unwrap();
+        let c = humanoid();
         let bvh = mixamo();
         let map = JointMap::auto(&c, &bvh).unwrap();
         let got = |j: &str| {
@@ -290,5 +381,36 @@ mod tests {
         assert_eq!(got("neck"), "mixamorig:Neck");
         assert_eq!(got("root"), "mixamorig:Hips");
         assert_eq!(map.pairs.len(), 15);
+    }
+
+    #[test]
+    fn legs_are_read_checked_and_written_back() {
+        let c = humanoid();
+        let bvh = mixamo();
+        let joints = "[joints]\nroot = \"mixamorig:Hips\"\nright_hip = \"mixamorig:RightUpLeg\"\nright_knee = \"mixamorig:RightLeg\"\nright_ankle = \"mixamorig:RightFoot\"\nleft_hip = \"mixamorig:LeftUpLeg\"\nleft_knee = \"mixamorig:LeftLeg\"\nleft_ankle = \"mixamorig:LeftFoot\"\n";
+        let legs = "\n[legs]\nright = [\"right_hip\", \"right_knee\", \"right_ankle\"]\nleft = [\"left_hip\", \"left_knee\", \"left_ankle\"]\n";
+        let map = JointMap::parse(&format!("{joints}{legs}"), "m.toml", &c, &bvh).unwrap();
+        let hip = c.joint_index("right_hip").unwrap();
+        assert_eq!(map.legs.map(|l| l[0][0]), Some(hip));
+        assert_eq!(map.leg_joints(&c, "m.toml").unwrap()[0][0], hip);
+        assert!(
+            map.to_toml(&c, &bvh).ends_with(legs),
+            "{}",
+            map.to_toml(&c, &bvh)
+        );
+        // A leg naming a joint the character lacks, by its field.
+        let bad = legs.replace("\"left_knee\"", "\"left_shin\"");
+        let err = JointMap::parse(&format!("{joints}{bad}"), "m.toml", &c, &bvh).unwrap_err();
+        assert!(
+            err.to_string().contains("legs.left[1]") && err.to_string().contains("left_shin"),
+            "{err}"
+        );
+        // A leg joint the map leaves unmapped is refused like the humanoid's.
+        let unmapped = joints.replace("left_knee = \"mixamorig:LeftLeg\"\n", "");
+        let err = JointMap::parse(&format!("{unmapped}{legs}"), "m.toml", &c, &bvh).unwrap_err();
+        assert!(
+            err.to_string().contains("'left_knee' must be mapped"),
+            "{err}"
+        );
     }
 }

@@ -8,7 +8,9 @@
 //!    character's rest bone direction(s) onto the BVH's rest bone direction(s) (so a T-pose
 //!    take drives a character whose arms hang down). Per frame the character joint's world
 //!    rotation is `C · W_b(t) · C⁻¹ · R_j`, and local rotations follow from the achieved parent
-//!    rotations; revolute joints keep only the twist about their hinge axis. Where a bone's
+//!    rotations; revolute joints keep only the twist about their hinge axis, and a chain of
+//!    hinges through massless links (an imported body of several hinges) takes the angles
+//!    that come closest to the body's rotation together ([`chain`]). Where a bone's
 //!    direction says nothing about the segment's orientation, `R_j` is the identity instead
 //!    (rest-pose-relative transfer: the segment turns from its rest orientation as the BVH's
 //!    does from its own): for the feet, whose orientation (flat on the ground at rest in
@@ -18,10 +20,11 @@
 //!    touches the ground, and turned and moved so that it starts at x = z = 0 facing +x.
 //! 4. The frames are resampled to the requested frame rate and written as a DeepMimic clip.
 
+pub mod chain;
 mod map;
 mod quality;
 
-pub use map::JointMap;
+pub use map::{HUMANOID_LEGS, JointMap};
 pub use quality::{JointError, RetargetReport};
 
 use glam::{Quat, Vec3};
@@ -120,6 +123,46 @@ struct Bone {
     bvh_dir: Vec3,
 }
 
+/// A massless link between two hinges of an imported body that the map leaves to the chain
+/// solve: no shapes, revolute, unmapped.
+fn is_chain_link(character: &Character, map: &JointMap, j: usize) -> bool {
+    character.bodies[j].shapes.is_empty()
+        && character.joints[j].kind == JointKind::Revolute
+        && map.bvh_joint(j).is_none()
+}
+
+/// Each joint's children, with chain links passed through: a child that is a chain link is
+/// replaced by its own children (so a body's bone points at the next body, not at a link).
+fn children_through_links(character: &Character, map: &JointMap) -> Vec<Vec<usize>> {
+    let direct = character.children();
+    let mut out = vec![Vec::new(); character.num_joints()];
+    for (j, list) in out.iter_mut().enumerate() {
+        let mut stack: Vec<usize> = direct[j].iter().rev().copied().collect();
+        while let Some(c) = stack.pop() {
+            if is_chain_link(character, map, c) {
+                stack.extend(direct[c].iter().rev().copied());
+            } else {
+                list.push(c);
+            }
+        }
+    }
+    out
+}
+
+/// Joint `c`'s origin relative to its ancestor `j`'s at rest: the sum of the offsets between
+/// them (frames are aligned at rest), exactly `c`'s offset for a child.
+fn offset_from(character: &Character, j: usize, c: usize) -> Vec3 {
+    let mut v = character.joints[c].offset_m;
+    let mut at = character.joints[c].parent;
+    while let Some(p) = at
+        && p != j
+    {
+        v += character.joints[p].offset_m;
+        at = character.joints[p].parent;
+    }
+    v
+}
+
 /// The character-side bone directions of joint `j`: (primary, secondary) in the rest pose.
 fn char_bone(
     character: &Character,
@@ -132,17 +175,12 @@ fn char_bone(
         .copied()
         .filter(|&c| map.bvh_joint(c).is_some())
         .collect();
+    let off = |c: usize| offset_from(character, j, c);
     match mapped.as_slice() {
         [] => (character.bodies[j].offset_m, None),
-        [c] => (character.joints[*c].offset_m, None),
-        [c, d] => (
-            character.joints[*c].offset_m,
-            Some(character.joints[*d].offset_m),
-        ),
-        [c, d, e, ..] => (
-            character.joints[*c].offset_m,
-            Some(character.joints[*d].offset_m - character.joints[*e].offset_m),
-        ),
+        [c] => (off(*c), None),
+        [c, d] => (off(*c), Some(off(*d))),
+        [c, d, e, ..] => (off(*c), Some(off(*d) - off(*e))),
     }
 }
 
@@ -191,7 +229,7 @@ fn rest_alignment(
     rest: &[Vec3],
     conv: Quat,
 ) -> Vec<Bone> {
-    let children = character.children();
+    let children = children_through_links(character, map);
     let feet = crate::kinematics::foot_joints(character);
     map.pairs
         .iter()
@@ -236,24 +274,8 @@ pub fn retarget(
             format!("expected a positive frame rate, found {}", opts.fps),
         ));
     }
-    let idx = |name: &str| {
-        character.joint_index(name).ok_or_else(|| {
-            Error::invalid(
-                src,
-                "character",
-                format!("retargeting needs a joint named '{name}'"),
-            )
-        })
-    };
-    let legs = ["hip", "knee", "ankle"];
-    let side = |s: &str| -> Result<[usize; 3]> {
-        Ok([
-            idx(&format!("{s}_{}", legs[0]))?,
-            idx(&format!("{s}_{}", legs[1]))?,
-            idx(&format!("{s}_{}", legs[2]))?,
-        ])
-    };
-    let (right, left) = (side("right")?, side("left")?);
+    let [right, left] = map.leg_joints(character, src)?;
+    let chains = Chains::new(character, map);
     let bj = |j: usize| map.bvh_joint(j).unwrap_or(0);
 
     let rest = bvh.rest_positions();
@@ -267,6 +289,8 @@ pub fn retarget(
     let mut world = Vec::new();
     let mut poses = Vec::with_capacity(last - first + 1);
     let mut achieved = vec![Quat::IDENTITY; character.num_joints()];
+    // Each chain's angles of the previous frame: where its next solve starts.
+    let mut chain_angles: Vec<Vec<f32>> = chains.list.iter().map(|c| vec![0.0; c.len()]).collect();
     let mut bone_err: Vec<Vec<f32>> = vec![Vec::new(); bones.len()];
     // The bone (if any) driving each character joint, looked up once.
     let mut bone_of: Vec<Option<&Bone>> = vec![None; character.num_joints()];
@@ -286,6 +310,24 @@ pub fn retarget(
                     let q = desired.unwrap_or(Quat::IDENTITY);
                     pose.root_rot = q;
                     achieved[j] = q;
+                }
+                // Solved with the chain it belongs to.
+                Some(_) if chains.solved_by[j].is_some() => {}
+                Some(p) if let Some(k) = chains.starting_at[j] => {
+                    let chain = &chains.list[k];
+                    let last = chain[chain.len() - 1];
+                    let wanted = bone_of[last].map_or(Quat::IDENTITY, |b| {
+                        achieved[p].conjugate()
+                            * (conv * world[b.bvh].rotation * conv.conjugate() * b.rest_align)
+                    });
+                    let angles = chain::solve_best(&chains.hinges[k], wanted, &chain_angles[k]);
+                    let mut turned = achieved[p];
+                    for (&c, &a) in chain.iter().zip(&angles) {
+                        pose.joints[c] = JointCoord::Angle(a);
+                        turned *= crate::math::hinge_rot(character.joints[c].axis, a);
+                        achieved[c] = turned;
+                    }
+                    chain_angles[k] = angles;
                 }
                 Some(p) => {
                     let parent = achieved[p];
@@ -335,6 +377,64 @@ pub fn retarget(
         .collect();
     let report = RetargetReport::measure(character, &clip, joint_errors, scale, first, last)?;
     Ok(Retargeted { clip, report })
+}
+
+/// The hinge chains of a character under a map: a mapped revolute joint and the chain links
+/// before it (at least one), each solved in one go ([`chain::solve`]).
+struct Chains {
+    /// Each chain's joints, from the one next to the chain's parent to the mapped one.
+    list: Vec<Vec<usize>>,
+    /// Each chain's hinges (axes and limits), in the same order.
+    hinges: Vec<Vec<chain::Hinge>>,
+    /// Per joint: the chain it starts.
+    starting_at: Vec<Option<usize>>,
+    /// Per joint: the chain that solves it, for every joint of a chain but the first.
+    solved_by: Vec<Option<usize>>,
+}
+
+impl Chains {
+    fn new(character: &Character, map: &JointMap) -> Self {
+        let n = character.num_joints();
+        let mut out = Self {
+            list: Vec::new(),
+            hinges: Vec::new(),
+            starting_at: vec![None; n],
+            solved_by: vec![None; n],
+        };
+        for (j, joint) in character.joints.iter().enumerate() {
+            if joint.kind != JointKind::Revolute || map.bvh_joint(j).is_none() {
+                continue;
+            }
+            let mut chain = vec![j];
+            let mut at = joint.parent;
+            while let Some(p) = at
+                && is_chain_link(character, map, p)
+            {
+                chain.push(p);
+                at = character.joints[p].parent;
+            }
+            if chain.len() < 2 {
+                continue;
+            }
+            chain.reverse();
+            let k = out.list.len();
+            out.starting_at[chain[0]] = Some(k);
+            for &c in &chain[1..] {
+                out.solved_by[c] = Some(k);
+            }
+            out.hinges.push(
+                chain
+                    .iter()
+                    .map(|&c| chain::Hinge {
+                        axis: character.joints[c].axis,
+                        limits_rad: character.joints[c].limits_rad.first().copied(),
+                    })
+                    .collect(),
+            );
+            out.list.push(chain);
+        }
+        out
+    }
 }
 
 /// The BVH frames `opts` selects (`--start`/`--end`), first and last inclusive.
