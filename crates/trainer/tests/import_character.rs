@@ -125,3 +125,62 @@ fn the_walk_policy_walks_the_imported_humanoid() {
         "NR {on_imported} on the imported humanoid, {own} on its own"
     );
 }
+
+/// The shipped CMU humanoid is what the import gives today (but its name and the header), and
+/// it goes through the whole pipeline as a user would: `data/runs/humanoid_cmu_walk.toml`
+/// trains (one iteration), the policy exports a BVH take that reads back, and evaluates.
+#[test]
+fn the_cmu_humanoid_is_the_import_and_trains_exports_and_evaluates() {
+    let test = "the_cmu_humanoid_is_the_import_and_trains_exports_and_evaluates";
+    let Some(xml) = test_data::imported_character(test, "dm_control/suite/humanoid_CMU.xml") else {
+        return;
+    };
+    let dir = temp_dir(test);
+    let fresh = dir.join("cmu.toml");
+    let (ok, _, stderr) = trainer(&[
+        "import-character",
+        xml.to_str().unwrap(),
+        "--forward",
+        "-y",
+        "--out",
+        fresh.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    let mut imported = motion::character_toml::load(&fresh).unwrap();
+    let shipped =
+        motion::character_toml::load(&repo().join("data/characters/humanoid_cmu.toml")).unwrap();
+    imported.name.clone_from(&shipped.name);
+    assert!(
+        imported == shipped,
+        "data/characters/humanoid_cmu.toml differs from a fresh import"
+    );
+
+    let runs = dir.join("runs");
+    let (ok, _, stderr) = trainer(&[
+        "data/runs/humanoid_cmu_walk.toml",
+        "--set",
+        "train.max_samples=16384",
+        "--set",
+        &format!("train.runs_dir=\"{}\"", runs.display()),
+        "--set",
+        "train.name=\"cmu\"",
+    ]);
+    assert!(ok, "{stderr}");
+    let run = runs.join("cmu");
+    let take = dir.join("cmu.bvh");
+    let (ok, stdout, stderr) = trainer(&[
+        "export",
+        run.to_str().unwrap(),
+        "--out",
+        take.to_str().unwrap(),
+        "--secs",
+        "0.5",
+    ]);
+    assert!(ok && stdout.contains("read back"), "{stdout}{stderr}");
+    let (ok, stdout, stderr) =
+        trainer(&["eval", run.to_str().unwrap(), "--episodes", "1", "--json"]);
+    assert!(ok, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let nr = v["normalized_return"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&nr), "{nr}");
+}
