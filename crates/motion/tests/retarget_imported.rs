@@ -17,12 +17,8 @@ use motion::mocap::bvh::Bvh;
 use motion::mocap::retarget::{JointMap, RetargetOptions, retarget};
 use motion::{JointCoord, JointKind};
 
-#[test]
-fn cmu_walk_drives_the_imported_cmu_humanoid_through_its_hinge_chains() {
-    let test = "cmu_walk_drives_the_imported_cmu_humanoid_through_its_hinge_chains";
-    let Some(shared) = common::shared_data(test) else {
-        return;
-    };
+/// The shipped CMU humanoid, the shared data set's take and the shipped joint map.
+fn cmu_character_take_and_map(shared: &std::path::Path) -> (motion::Character, Bvh, JointMap) {
     let root = common::repo_root();
     let c = motion::character_toml::load(&root.join("data/characters/humanoid_cmu.toml")).unwrap();
     let bvh = Bvh::load(&shared.join("bvh/cmu_131_01_walk.bvh")).unwrap();
@@ -32,6 +28,16 @@ fn cmu_walk_drives_the_imported_cmu_humanoid_through_its_hinge_chains() {
         &bvh,
     )
     .unwrap();
+    (c, bvh, map)
+}
+
+#[test]
+fn cmu_walk_drives_the_imported_cmu_humanoid_through_its_hinge_chains() {
+    let test = "cmu_walk_drives_the_imported_cmu_humanoid_through_its_hinge_chains";
+    let Some(shared) = common::shared_data(test) else {
+        return;
+    };
+    let (c, bvh, map) = cmu_character_take_and_map(&shared);
     let out = retarget(&c, &bvh, &map, &RetargetOptions::default()).unwrap();
     let error = |name: &str| {
         out.report
@@ -119,4 +125,52 @@ fn cmu_walk_drives_the_imported_cmu_humanoid_through_its_hinge_chains() {
     let last = &frames[frames.len() - 1];
     let walked = last.root_pos_m.x - frames[0].root_pos_m.x;
     assert!(walked > 1.5, "walked {walked} m");
+}
+
+/// data/motions/humanoid_cmu_walk.txt is the take's cycle as the command in
+/// data/motions/README.md makes it (the retarget of 4.567-5.767 s, wrapped, its loop closed),
+/// and the closed cycle's last frame is its first but for where it stands and the root's tilt.
+#[test]
+fn the_shipped_cmu_walk_cycle_is_the_retarget_with_its_loop_closed() {
+    let test = "the_shipped_cmu_walk_cycle_is_the_retarget_with_its_loop_closed";
+    let Some(shared) = common::shared_data(test) else {
+        return;
+    };
+    let root = common::repo_root();
+    let (c, bvh, map) = cmu_character_take_and_map(&shared);
+    let opts = RetargetOptions {
+        start_secs: 4.567,
+        end_secs: Some(5.767),
+        loop_mode: motion::LoopMode::Wrap,
+        ..RetargetOptions::default()
+    };
+    let out = retarget(&c, &bvh, &map, &opts).unwrap();
+    let (closed, seam) = motion::mocap::loop_close::close_loop(&out.clip).unwrap();
+    assert!(seam.heading_rad.abs() > 0.05, "{seam:?}");
+    let shipped =
+        motion::deepmimic::load_clip(&root.join("data/motions/humanoid_cmu_walk.txt"), &c).unwrap();
+    assert_eq!(shipped.num_frames(), closed.num_frames());
+    let mut k = motion::Kinematics::new(&c);
+    let mut want = motion::Kinematics::new(&c);
+    for (a, b) in shipped.frames().iter().zip(closed.frames()) {
+        k.compute(&c, a);
+        want.compute(&c, b);
+        for (p, q) in k.world_from_joint.iter().zip(&want.world_from_joint) {
+            assert!((p.translation - q.translation).length() < 1e-4);
+        }
+    }
+    // Closed: the last frame's joints and heading are the first's.
+    let (first, last) = (
+        &shipped.frames()[0],
+        &shipped.frames()[shipped.num_frames() - 1],
+    );
+    for (a, b) in first.joints.iter().zip(&last.joints) {
+        if let (JointCoord::Angle(x), JointCoord::Angle(y)) = (a, b) {
+            assert!((x - y).abs() < 1e-4, "{x} vs {y}");
+        }
+    }
+    let heading = motion::math::wrap_angle(
+        motion::math::heading_rad(last.root_rot) - motion::math::heading_rad(first.root_rot),
+    );
+    assert!(heading.abs() < 1e-4, "{heading}");
 }

@@ -1,7 +1,8 @@
 //! The offline motion-capture tools, apart from the core (characters, clips, poses,
 //! kinematics): BVH reading ([`bvh`]) and writing ([`bvh_write`]), retargeting a BVH take
-//! onto a character ([`retarget`]), clip inspection ([`inspect`]) and the repair of a hop
-//! whose cycle is incomplete ([`hop_repair`]). The trainer's `import-bvh`, `export`,
+//! onto a character ([`retarget`]), closing a cycle cut from a take ([`loop_close`]), clip
+//! inspection ([`inspect`]) and the repair of a hop whose cycle is incomplete
+//! ([`hop_repair`]). The trainer's `import-bvh`, `export`,
 //! `inspect-motion` and `repair-motion` commands use them; training and the viewer need
 //! only the core.
 
@@ -9,4 +10,5 @@ pub mod bvh;
 pub mod bvh_write;
 pub mod hop_repair;
 pub mod inspect;
+pub mod loop_close;
 pub mod retarget;

@@ -35,6 +35,11 @@ pub struct Args {
     /// Loop mode written to the clip (`wrap` only for takes that are a complete cycle).
     #[arg(long = "loop", value_enum, default_value_t = Loop::None)]
     loop_mode: Loop,
+    /// With `--loop wrap`: spread the difference between the excerpt's last frame and its
+    /// first over the frames, so that the cycle closes (joint angles, root rotation and
+    /// heading, root height); the report's loop closure is then measured on the closed clip.
+    #[arg(long)]
+    close_loop: bool,
     /// Keep the take where it is in the world instead of starting at x = z = 0 facing +x.
     #[arg(long)]
     no_align: bool,
@@ -107,7 +112,22 @@ pub fn run(args: &Args) -> Result<()> {
             Loop::None => LoopMode::Clamp,
         },
     };
-    let out = retarget(&character, &bvh, &map, &opts)?;
+    if args.close_loop && !matches!(args.loop_mode, Loop::Wrap) {
+        bail!("--close-loop closes a cycle: it needs --loop wrap");
+    }
+    let mut out = retarget(&character, &bvh, &map, &opts)?;
+    if args.close_loop {
+        let (closed, seam) = motion::mocap::loop_close::close_loop(&out.clip)?;
+        println!(
+            "closed the loop: the last frame moved {:.1} deg at most in a joint, the root {:.1} deg ({:.1} of heading) and {:.3} m in height",
+            seam.joint_rad.to_degrees(),
+            seam.root_rad.to_degrees(),
+            seam.heading_rad.to_degrees(),
+            seam.height_m
+        );
+        out.report.remeasure(&character, &closed)?;
+        out.clip = closed;
+    }
     deepmimic::save_clip(&args.out, &out.clip, deepmimic::ClipFormat::Pretty)?;
     println!(
         "wrote {} ({} frames at {} Hz, {:.3} s)",

@@ -60,6 +60,21 @@ impl RetargetReport {
             loop_closure: loop_closure(character, clip)?,
         })
     }
+
+    /// Measures the feet, the penetration and the loop closure again on `clip` (the clip
+    /// after a change such as [`crate::mocap::loop_close::close_loop`]); the joint errors
+    /// against the take stay those of the retarget.
+    pub fn remeasure(
+        &mut self,
+        character: &Character,
+        clip: &MotionClip,
+    ) -> crate::error::Result<()> {
+        let (feet, penetration_m) = ground_stats(character, clip)?;
+        self.feet = feet;
+        self.penetration_m = penetration_m;
+        self.loop_closure = loop_closure(character, clip)?;
+        Ok(())
+    }
 }
 
 impl fmt::Display for RetargetReport {
