@@ -11,7 +11,9 @@
 #      present)
 #   6. scripts/setup-bvhio.sh: bvhio (PyPI) in .venv, the independent BVH reader that checks
 #      `trainer export` (no-op when present)
-#   7. cargo test --workspace --features trainer/mpi,trainer/test-hooks --locked --no-fail-fast
+#   7. scripts/setup-onnx.sh: onnxruntime and onnx (PyPI) in .venv, the independent runtime
+#      and checker of `trainer export --onnx` (no-op when present)
+#   8. cargo test --workspace --features trainer/mpi,trainer/test-hooks --locked --no-fail-fast
 #      (test-hooks: the trainer's fault and batch-dump hooks, which release builds lack;
 #      --no-fail-fast: every test binary runs even after one fails), then one summary line
 #      "N passed, N failed, N skipped", the reason for each skip and each failed test's name
@@ -26,6 +28,7 @@ scripts/setup-torch.sh
 scripts/setup-viewer.sh
 scripts/setup-mpi.sh
 scripts/setup-bvhio.sh
+scripts/setup-onnx.sh
 # wgpu's Vulkan probe complains on stderr without it (harmless).
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}
 if [ "$#" -eq 0 ]; then set -- --workspace --features trainer/mpi,trainer/test-hooks; fi

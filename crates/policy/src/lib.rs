@@ -1,11 +1,14 @@
 //! Trained policies of deepmimic-rs: the checkpoint format (safetensors) and a plain-Rust
 //! forward pass, so that the viewer and evaluation run without libtorch.
 //!
+//! [`onnx`] writes a checkpoint as an ONNX model.
+//!
 //! What this crate does not do: train (that is `ppo`) or simulate (`sim`).
 
 pub mod checkpoint;
 pub mod error;
 pub mod mlp;
+pub mod onnx;
 
 pub use checkpoint::{Checkpoint, FORMAT};
 pub use error::{Error, Result};

@@ -135,3 +135,85 @@ fn the_same_checkpoint_is_the_same_bytes_and_reads_as_safetensors_does() {
     assert_eq!(first, ck.actor.layers[0].weight[0]);
     assert_eq!(st.len(), 2 * 4 + 6);
 }
+
+/// The ONNX model of a checkpoint decodes back (prost) into the documented graph: one input
+/// `observation` [batch, 5], outputs `action` [batch, 3] and `value` [batch, 1], the
+/// normaliser, two Gemm/Relu/Gemm stacks and the scalings, every weight as an initializer
+/// of the checkpoint's own values.
+#[test]
+fn onnx_model_holds_the_documented_graph() {
+    use policy::onnx::{self, DimensionValue, ModelProto};
+    use prost::Message;
+    let ck = sample();
+    let bytes = onnx::to_bytes(&onnx::model(&ck, true, "doc"));
+    let m = ModelProto::decode(bytes.as_slice()).unwrap();
+    assert_eq!((m.ir_version, m.opset_import[0].version), (8, 17));
+    let g = m.graph.unwrap();
+    let ops: Vec<&str> = g.node.iter().map(|n| n.op_type.as_str()).collect();
+    assert_eq!(
+        ops,
+        [
+            "Sub", "Div", "Gemm", "Relu", "Gemm", "Mul", "Add", "Gemm", "Relu", "Gemm", "Mul",
+            "Add"
+        ]
+    );
+    assert!(
+        g.node
+            .iter()
+            .filter(|n| n.op_type == "Gemm")
+            .all(|n| n.attribute.len() == 1
+                && n.attribute[0].name == "transB"
+                && n.attribute[0].i == 1)
+    );
+    let shape = |v: &onnx::ValueInfoProto| -> Vec<String> {
+        v.r#type
+            .as_ref()
+            .unwrap()
+            .tensor_type
+            .as_ref()
+            .unwrap()
+            .shape
+            .as_ref()
+            .unwrap()
+            .dim
+            .iter()
+            .map(|d| match d.value.as_ref().unwrap() {
+                DimensionValue::DimParam(p) => p.clone(),
+                DimensionValue::DimValue(n) => n.to_string(),
+            })
+            .collect()
+    };
+    assert_eq!(g.input[0].name, "observation");
+    assert_eq!(shape(&g.input[0]), ["batch", "5"]);
+    assert_eq!(
+        (g.output[0].name.as_str(), shape(&g.output[0])),
+        ("action", vec!["batch".to_string(), "3".into()])
+    );
+    assert_eq!(
+        (g.output[1].name.as_str(), shape(&g.output[1])),
+        ("value", vec!["batch".to_string(), "1".into()])
+    );
+    let init = |name: &str| {
+        let t = g.initializer.iter().find(|t| t.name == name).unwrap();
+        let v: Vec<f32> = t
+            .raw_data
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect();
+        (t.dims.clone(), v)
+    };
+    assert_eq!(init("obs_std"), (vec![5], ck.obs_std.clone()));
+    assert_eq!(
+        init("actor.l1.weight"),
+        (vec![3, 8], ck.actor.layers[1].weight.clone())
+    );
+    assert_eq!(init("value_scale"), (vec![1], vec![10.0]));
+    assert!(
+        m.metadata_props
+            .iter()
+            .any(|p| p.key == "samples" && p.value == "123456")
+    );
+    // Without the critic: the action alone.
+    let m = ModelProto::decode(onnx::to_bytes(&onnx::model(&ck, false, "")).as_slice()).unwrap();
+    assert_eq!(m.graph.unwrap().output.len(), 1);
+}

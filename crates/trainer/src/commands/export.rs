@@ -1,7 +1,8 @@
 //! `trainer export RUN|CHECKPOINT --out FILE.bvh|FILE.txt`: plays a policy deterministically
 //! in its run's own environment and writes the simulated character's motion as a BVH take
 //! (layout: `motion::mocap::bvh_write`) or a DeepMimic clip, then reads the file back and checks it
-//! against the simulation.
+//! against the simulation. `--onnx FILE` writes the policy itself as an ONNX model
+//! (`policy::onnx`), with or without `--out`.
 
 use std::path::{Path, PathBuf};
 
@@ -18,8 +19,16 @@ pub struct Args {
     /// A run folder (its latest checkpoint) or a checkpoint file inside a run folder.
     pub target: PathBuf,
     /// Output file: `.bvh` for a BVH take, `.txt` or `.json` for a DeepMimic clip.
+    #[arg(long, value_name = "FILE", required_unless_present = "onnx")]
+    pub out: Option<PathBuf>,
+    /// Write the policy as an ONNX model (opset 17): input `observation`, raw float32
+    /// [batch, obs_dim]; output `action`, the physical mean action [batch, act_dim], the
+    /// observation normaliser and the action scaling folded in (docs/USAGE.md, "ONNX").
     #[arg(long, value_name = "FILE")]
-    pub out: PathBuf,
+    pub onnx: Option<PathBuf>,
+    /// With --onnx: the critic's value as a second output, `value` [batch, 1].
+    #[arg(long, requires = "onnx")]
+    pub critic: bool,
     /// Seconds of motion to export (fewer when the character falls: the export ends there).
     #[arg(long, value_name = "S", default_value_t = 10.0)]
     pub secs: f64,
@@ -144,7 +153,13 @@ const READ_BACK_TOLERANCE_M: f32 = 0.001;
 
 /// Runs `trainer export`.
 pub fn run(args: &Args) -> Result<()> {
-    let format = format_of(&args.out)?;
+    if let Some(path) = &args.onnx {
+        write_onnx(&args.target, path, args.critic)?;
+    }
+    let Some(out) = &args.out else {
+        return Ok(());
+    };
+    let format = format_of(out)?;
     let mut run = TrainedRun::open(&args.target)?;
     let steps_per_frame =
         physics_steps_per_frame(run.model.sim.sim_hz, run.model.sim.control_hz, args.fps)?;
@@ -166,29 +181,29 @@ pub fn run(args: &Args) -> Result<()> {
         Units::Cm => BvhUnits::Centimetres,
     };
     match format {
-        Format::Bvh => save_bvh(&args.out, &c, &rec.poses, frame_secs, units)?,
+        Format::Bvh => save_bvh(out, &c, &rec.poses, frame_secs, units)?,
         Format::Clip => {
             let mut dts = vec![frame_secs; rec.poses.len()];
             if let Some(d) = dts.last_mut() {
                 *d = 0.0;
             }
             let clip = MotionClip::new(
-                &args.out.display().to_string(),
+                &out.display().to_string(),
                 LoopMode::Clamp,
                 rec.poses.clone(),
                 dts,
                 motion::clip::DEFAULT_VEL_FILTER_CUTOFF_HZ,
             )?;
-            deepmimic::save_clip(&args.out, &clip, deepmimic::ClipFormat::Pretty)?;
+            deepmimic::save_clip(out, &clip, deepmimic::ClipFormat::Pretty)?;
         }
     }
     if let Some(path) = &args.joint_positions {
         write_joint_positions(path, &c, fps, &rec)?;
     }
-    let (err_m, frames) = read_back(&c, &args.out, format, units, &rec)?;
+    let (err_m, frames) = read_back(&c, out, format, units, &rec)?;
     println!(
         "wrote {} ({} frames at {fps} Hz, {:.3} s{}) from {}",
-        args.out.display(),
+        out.display(),
         rec.poses.len(),
         rec.secs,
         match rec.end {
@@ -206,9 +221,38 @@ pub fn run(args: &Args) -> Result<()> {
         frames == rec.poses.len() && err_m <= READ_BACK_TOLERANCE_M,
         "{}: the file read back differs from the simulation ({frames} of {} frames, {:.3} mm): \
          please report this as a bug",
-        args.out.display(),
+        out.display(),
         rec.poses.len(),
         1000.0 * err_m
+    );
+    Ok(())
+}
+
+/// Writes the checkpoint of `target` (a run folder or a checkpoint in one) as an ONNX model.
+fn write_onnx(target: &Path, path: &Path, critic: bool) -> Result<()> {
+    let found = playback::RunTarget::locate(target)?;
+    let checkpoint = policy::Checkpoint::load(&found.checkpoint)?;
+    let doc = format!(
+        "deepmimic-rs policy from {} ({} samples): observation [batch, {}] raw -> action [batch, {}] physical mean{}",
+        found.checkpoint.display(),
+        checkpoint.samples,
+        checkpoint.obs_dim(),
+        checkpoint.act_dim(),
+        if critic { "; value [batch, 1]" } else { "" }
+    );
+    let model = policy::onnx::model(&checkpoint, critic, &doc);
+    atomic_write::write(path, &policy::onnx::to_bytes(&model))
+        .with_context(|| format!("writing {}", path.display()))?;
+    println!(
+        "wrote {} (ONNX opset {}: {} [batch, {}] -> {} [batch, {}]{}) from {}",
+        path.display(),
+        policy::onnx::OPSET,
+        policy::onnx::INPUT,
+        checkpoint.obs_dim(),
+        policy::onnx::ACTION,
+        checkpoint.act_dim(),
+        if critic { ", value [batch, 1]" } else { "" },
+        found.checkpoint.display()
     );
     Ok(())
 }
