@@ -74,14 +74,21 @@ fn every_extracted_clip_parses_and_samples() {
         );
         return;
     }
-    // scripts/setup-data.sh extracts the 15 humanoid clips of the pybullet 3.2.7 wheel, and
-    // the study's jump-hop clip and its repair are committed beside them
-    // (data/motions/README.md).
-    assert_eq!(clips.len(), 17, "{clips:?}");
+    // scripts/setup-data.sh extracts the 15 humanoid clips of the pybullet 3.2.7 wheel; the
+    // study's jump-hop clip and its repair, and the CMU walk cycle of the imported CMU
+    // humanoid, are committed beside them (data/motions/README.md).
+    assert_eq!(clips.len(), 18, "{clips:?}");
     assert!(clips.iter().any(|p| p.ends_with("jump_hop.txt")));
     assert!(clips.iter().any(|p| p.ends_with("jump_hop_repaired.txt")));
     let c = humanoid();
+    let cmu = motion::character_toml::load(&repo_root().join("data/characters/humanoid_cmu.toml"))
+        .unwrap();
     for path in &clips {
-        sample_everywhere(path, &c);
+        let character = if path.ends_with("humanoid_cmu_walk.txt") {
+            &cmu
+        } else {
+            &c
+        };
+        sample_everywhere(path, character);
     }
 }

@@ -299,14 +299,24 @@ fn every_shipped_run_config_checks() {
             if path.extension().is_some_and(|e| e == "toml") {
                 let (ok, out, err) = trainer(&["--check", path.to_str().unwrap()]);
                 assert!(ok && out.contains(": ok"), "{}: {out}{err}", path.display());
-                assert!(out.contains("197 obs, 36 actions"), "{out}");
+                // DeepMimic's state: 13 numbers per body (position, rotation, linear and
+                // angular velocity) and 2 more; actions: 4 per spherical joint, 1 per hinge.
+                // The humanoid: 15 bodies, 8 spherical joints and 4 hinges; the imported CMU
+                // humanoid: 59 bodies and 56 hinges.
+                let dims = if path.ends_with("humanoid_cmu_walk.toml") {
+                    "769 obs, 56 actions"
+                } else {
+                    "197 obs, 36 actions"
+                };
+                assert!(out.contains(dims), "{out}");
                 n += 1;
             }
         }
     }
     // walk, walk_paper, run, run_heavy_left_hip, jump_hop, jump_hop_repaired, run_paper,
-    // smoke; the suite's backflip, crawl, jump, kick, punch, roll, spin, dance_a.
-    assert!(n >= 16, "only {n} run configs");
+    // smoke, humanoid_cmu_walk; the suite's backflip, crawl, jump, kick, punch, roll, spin,
+    // dance_a.
+    assert!(n >= 17, "only {n} run configs");
 }
 
 #[test]
