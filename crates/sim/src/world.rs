@@ -62,6 +62,19 @@ struct JointSlot {
     armature_kg_m2: f32,
 }
 
+/// The implicit spring of a joint's DoF for this step: the PD's (stiffness `kp · scale`,
+/// rest at `target`), joined with a revolute joint's passive spring toward angle 0 into one
+/// spring of both stiffnesses whose rest angle is their weighted mean (exactly the sum of the
+/// two linear springs).
+fn spring(slot: &JointSlot, scale: f32, target: f32) -> (f32, f32) {
+    let kp = slot.kp * scale;
+    if slot.passive_stiffness_nm_per_rad == 0.0 {
+        return (kp, target);
+    }
+    let k = kp + slot.passive_stiffness_nm_per_rad;
+    (k, kp * target / k)
+}
+
 /// Torques of the last physics step, for diagnostics and the torque-limit measurement.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TorqueReport {
@@ -385,23 +398,11 @@ impl SimWorld {
                 if let Some(rb) = w.bodies.get_mut(slot.parent_body) {
                     rb.add_torque(-tau_world, false);
                 }
-            } else if slot.passive_stiffness_nm_per_rad == 0.0 {
-                for i in 0..dofs {
-                    link.joint
-                        .set_spring(3 + i, slot.kp * scale, coords[3 + i] + error[i]);
-                }
-                let damping = mb.damping_mut();
-                for i in 0..dofs {
-                    damping[slot.assembly_id + i] = slot.kd * scale;
-                }
             } else {
-                // A revolute joint with a passive spring toward 0: one implicit spring of both
-                // stiffnesses whose rest angle is their weighted mean, exactly the sum of the
-                // two linear springs.
-                let kp = slot.kp * scale;
-                let k = kp + slot.passive_stiffness_nm_per_rad;
-                let rest = kp * (coords[3] + error.x) / k;
-                link.joint.set_spring(3, k, rest);
+                for i in 0..dofs {
+                    let (k, rest) = spring(slot, scale, coords[3 + i] + error[i]);
+                    link.joint.set_spring(3 + i, k, rest);
+                }
                 let damping = mb.damping_mut();
                 for i in 0..dofs {
                     damping[slot.assembly_id + i] = slot.kd * scale;

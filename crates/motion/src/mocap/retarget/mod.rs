@@ -302,9 +302,12 @@ pub fn retarget(
         let mut pose = Pose::rest(character);
         let root_world = world[bj(0)];
         pose.root_pos_m = conv * root_world.translation * scale;
+        // A mapped joint's wanted world rotation: the BVH joint's in our axes, rest-aligned.
+        let desired_of = |j: usize| {
+            bone_of[j].map(|b| conv * world[b.bvh].rotation * conv.conjugate() * b.rest_align)
+        };
         for (j, joint) in character.joints.iter().enumerate() {
-            let desired =
-                bone_of[j].map(|b| conv * world[b.bvh].rotation * conv.conjugate() * b.rest_align);
+            let desired = desired_of(j);
             match joint.parent {
                 None => {
                     let q = desired.unwrap_or(Quat::IDENTITY);
@@ -316,10 +319,8 @@ pub fn retarget(
                 Some(p) if let Some(k) = chains.starting_at[j] => {
                     let chain = &chains.list[k];
                     let last = chain[chain.len() - 1];
-                    let wanted = bone_of[last].map_or(Quat::IDENTITY, |b| {
-                        achieved[p].conjugate()
-                            * (conv * world[b.bvh].rotation * conv.conjugate() * b.rest_align)
-                    });
+                    let wanted =
+                        desired_of(last).map_or(Quat::IDENTITY, |d| achieved[p].conjugate() * d);
                     let angles = chain::solve_best(&chains.hinges[k], wanted, &chain_angles[k]);
                     let mut turned = achieved[p];
                     for (&c, &a) in chain.iter().zip(&angles) {
