@@ -10,6 +10,8 @@
 #   ppo      learning: no physics, no GPU
 #   trainer  the binary: no GPU
 #   viewer   the app: never libtorch
+#   deepmimic_python  the Python package's native half: simulator and plain-Rust policy only
+#            (never libtorch, no GPU)
 #   test_data  where the tests find their data: depends on nothing of the project
 #   fuzz     the reader fuzzer: the readers only (no learning, no GPU; the trainer's own
 #            run.toml reader is fuzzed by a trainer test)
@@ -29,6 +31,7 @@ rules=(
   "ppo:rapier3d wgpu egui eframe sim runspec playback viewer trainer"
   "trainer:wgpu egui eframe viewer"
   "viewer:tch torch-sys ppo trainer"
+  "deepmimic_python:tch torch-sys wgpu egui eframe ppo viewer trainer"
   "fuzz:tch torch-sys wgpu egui eframe ppo viewer trainer"
   "test_data:motion sim policy runspec playback ppo trainer viewer rapier3d tch torch-sys wgpu egui eframe"
 )

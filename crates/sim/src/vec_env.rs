@@ -100,18 +100,46 @@ impl VecEnv {
     /// episodes in progress are dropped. The trainer does this at every state save, so that
     /// a run resumed from that save continues exactly as the uninterrupted run does.
     pub fn restart(&mut self, seed: u64) {
+        let mut obs = std::mem::take(&mut self.obs);
+        self.restart_into(seed, &mut obs);
+        self.obs = obs;
+    }
+
+    /// [`VecEnv::restart`] writing the first observations into `obs`, as
+    /// [`VecEnv::reset_all_into`].
+    ///
+    /// # Panics
+    /// When `obs` has the wrong length.
+    pub fn restart_into(&mut self, seed: u64, obs: &mut [f32]) {
         for (i, env) in self.envs.iter_mut().enumerate() {
             env.reseed(env_seed(seed, self.first + i));
         }
         self.final_obs.fill(0.0);
         self.infos.fill(StepInfo::default());
-        self.reset_all();
+        self.reset_all_into(obs);
     }
 
     /// Resets every environment.
     pub fn reset_all(&mut self) {
+        let mut obs = std::mem::take(&mut self.obs);
+        self.reset_all_into(&mut obs);
+        self.obs = obs;
+    }
+
+    /// [`VecEnv::reset_all`] writing the first observations into `obs` (`num_envs ×
+    /// obs_dim`), a buffer the caller owns, instead of [`VecEnv::obs`] (which keeps what was
+    /// last written into it). The Python package writes into a NumPy array this way.
+    ///
+    /// # Panics
+    /// When `obs` has the wrong length.
+    pub fn reset_all_into(&mut self, obs: &mut [f32]) {
         let d = self.obs_dim;
-        let (envs, obs) = (&mut self.envs, &mut self.obs);
+        assert_eq!(
+            obs.len(),
+            self.envs.len() * d,
+            "observations of the wrong size"
+        );
+        let envs = &mut self.envs;
         in_pool(self.pool.as_deref(), || {
             envs.par_iter_mut()
                 .zip(obs.par_chunks_mut(d))
@@ -121,19 +149,34 @@ impl VecEnv {
 
     /// Steps every environment with its slice of `actions` (physical units, `num_envs ×
     /// act_dim`), resetting those that end.
+    ///
+    /// # Panics
+    /// When `actions` has the wrong length.
     pub fn step(&mut self, actions: &[f32]) {
+        let mut obs = std::mem::take(&mut self.obs);
+        self.step_into(actions, &mut obs);
+        self.obs = obs;
+    }
+
+    /// [`VecEnv::step`] writing the new observations into `obs` (`num_envs × obs_dim`), a
+    /// buffer the caller owns, instead of [`VecEnv::obs`] (which keeps what was last written
+    /// into it); [`VecEnv::final_obs`] and [`VecEnv::infos`] are updated as by `step`.
+    ///
+    /// # Panics
+    /// When `actions` or `obs` have the wrong length.
+    pub fn step_into(&mut self, actions: &[f32], obs: &mut [f32]) {
         let (d, a) = (self.obs_dim, self.act_dim);
         assert_eq!(
             actions.len(),
             self.envs.len() * a,
             "actions of the wrong size"
         );
-        let (envs, obs, final_obs, infos) = (
-            &mut self.envs,
-            &mut self.obs,
-            &mut self.final_obs,
-            &mut self.infos,
+        assert_eq!(
+            obs.len(),
+            self.envs.len() * d,
+            "observations of the wrong size"
         );
+        let (envs, final_obs, infos) = (&mut self.envs, &mut self.final_obs, &mut self.infos);
         in_pool(self.pool.as_deref(), || {
             envs.par_iter_mut()
                 .zip(obs.par_chunks_mut(d))
@@ -165,7 +208,8 @@ impl VecEnv {
         self.act_dim
     }
 
-    /// Current observations, `num_envs × obs_dim`.
+    /// Current observations, `num_envs × obs_dim`: those of the last `new`, `restart`,
+    /// `reset_all` or `step` (the `_into` variants write into the caller's buffer instead).
     pub fn obs(&self) -> &[f32] {
         &self.obs
     }
