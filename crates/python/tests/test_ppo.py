@@ -170,5 +170,5 @@ def test_ppo_raises_the_walks_mean_episode_reward(walk_run):
     elapsed = time.monotonic() - started
     print(f"ppo: mean episode reward {before:.2f} -> {after:.2f} in {ITERATIONS * T * N} samples, {elapsed:.0f} s")
     # Measured on this project's 2-core machine: 20.5 -> 36.0 of the 60 a 2 s episode can
-    # reach (episodes that fall end early), in about 70 s with the CPU to itself.
+    # reach (episodes that fall end early), in 45 s with the CPU to itself.
     assert after > before + 8.0
