@@ -67,6 +67,6 @@ awk -v skipped="$(printf '%s' "$skips" | grep -c . || true)" \
    /^=* ?[0-9]+ (passed|failed).* in [0-9.]+s/ { for (i = 1; i < NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i } }
    END { printf "%d passed, %d failed, %d skipped\n", p, f, skipped }' "$log"
 [ -z "$skips" ] || printf '%s\n' "$skips"
-failed=$( (sed -n 's/^test \(.*\) \.\.\. FAILED$/FAILED \1/p' "$log"; grep -o '^FAILED [^ ]*' "$log") | sort -u)
+failed=$( (sed -n 's/^test \(.*\) \.\.\. FAILED$/FAILED \1/p' "$log"; grep -o '^FAILED [^ ]*' "$log" || true) | sort -u)
 [ -z "$failed" ] || printf '%s\n' "$failed"
 exit "$status"
