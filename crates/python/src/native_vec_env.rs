@@ -81,12 +81,8 @@ impl Build {
 pub struct NativeVecEnv {
     env: VecEnv,
     run_file: PathBuf,
-    character: String,
-    control_hz: f64,
-    action_low: Vec<f32>,
-    action_high: Vec<f32>,
-    action_offset: Vec<f32>,
-    action_scale: Vec<f32>,
+    /// The environments' shared model (the character, its action space, the rates).
+    model: Arc<sim::EnvModel>,
 }
 
 /// What one step returns besides the observations: rewards, terminated, truncated, invalid,
@@ -151,14 +147,8 @@ impl NativeVecEnv {
             time_limit_secs,
         };
         let (env, run_file) = build.vec_env(py)?;
-        let model = env.envs()[0].model();
         Ok(Self {
-            character: model.character.name.clone(),
-            control_hz: model.sim.control_hz,
-            action_low: model.action_space.low.clone(),
-            action_high: model.action_space.high.clone(),
-            action_offset: model.action_space.offset.clone(),
-            action_scale: model.action_space.scale.clone(),
+            model: Arc::clone(env.envs()[0].model()),
             run_file,
             env,
         })
@@ -185,13 +175,13 @@ impl NativeVecEnv {
     /// The lower bound of each action component (physical units).
     #[getter]
     fn action_low<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
-        self.action_low.clone().into_pyarray(py)
+        PyArray1::from_slice(py, &self.model.action_space.low)
     }
 
     /// The upper bound of each action component (physical units).
     #[getter]
     fn action_high<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
-        self.action_high.clone().into_pyarray(py)
+        PyArray1::from_slice(py, &self.model.action_space.high)
     }
 
     /// The trainer's action normalisation: the physical action of normalised action `u` is
@@ -199,25 +189,25 @@ impl NativeVecEnv {
     /// for an axis-angle's axis, the joint-range centre for a revolute target).
     #[getter]
     fn action_offset<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
-        self.action_offset.clone().into_pyarray(py)
+        PyArray1::from_slice(py, &self.model.action_space.offset)
     }
 
     /// See `action_offset`.
     #[getter]
     fn action_scale<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
-        self.action_scale.clone().into_pyarray(py)
+        PyArray1::from_slice(py, &self.model.action_space.scale)
     }
 
     /// The character's name.
     #[getter]
     fn character(&self) -> &str {
-        &self.character
+        &self.model.character.name
     }
 
     /// Control rate (Hz): one step is `1 / control_hz` seconds.
     #[getter]
     fn control_hz(&self) -> f64 {
-        self.control_hz
+        self.model.sim.control_hz
     }
 
     /// The run file the environments were built from.
