@@ -1,6 +1,6 @@
 //! What an imported character needs and the file does not say, by fixed rules (documented in
-//! docs/CHARACTERS.md, "Defaults"): PD gains from each joint's subtree inertia, torque limits
-//! from the gains, spherical limits, pose weights, fall-contact bodies, end effectors and
+//! docs/CHARACTERS.md, "Defaults"): PD gains from each joint's subtree inertia and, on a leg,
+//! from the body it carries in single stance, torque limits from the gains, spherical limits, pose weights, fall-contact bodies, end effectors and
 //! left/right pairs from the names.
 
 use glam::Vec3;
@@ -15,21 +15,34 @@ pub const PD_DAMPING_RATIO: f32 = 1.0;
 /// Torque limit = Kp × this angle (rad), where the file gives none: the torque that holds a
 /// 0.3 rad error (DeepMimic's humanoid has 0.2-0.4).
 pub const TORQUE_LIMIT_ERROR_RAD: f32 = 0.3;
+/// Gravity (m/s²) of the carried-load rule.
+pub const GRAVITY_M_PER_S2: f32 = 9.81;
+/// Feet, for the carried-load rule: the leaves of the tree whose centre of mass at rest is
+/// within this height (m) of the lowest leaf's.
+pub const FOOT_HEIGHT_TOLERANCE_M: f32 = 0.05;
 /// Spherical joints without a range get ±this about each axis (rad): DeepMimic's humanoid's
 /// chest, neck-to-hip range.
 pub const SPHERICAL_LIMIT_RAD: f32 = 1.2;
 
-/// Moment of inertia (kg·m²) of each joint's subtree about the joint, at rest: each shape's own
-/// largest principal moment plus its mass at its centre's distance from the joint. One pass
-/// from the leaves up: with M = Σm, S = Σm·c and Q = Σ(I + m·|c|²) over a subtree, the sum
-/// about the joint at p is Q − 2p·S + |p|²M.
-pub fn subtree_inertias_kg_m2(character: &Character) -> Vec<f32> {
-    let origins = rest_origins_m(character);
+/// Mass, first moment (Σm·c) and second moment (Σ(I + m·|c|²)) of each joint's subtree at
+/// rest, in f64: the sums cancel for a small subtree far from the origin.
+struct SubtreeSums {
+    mass_kg: Vec<f64>,
+    first_kg_m: Vec<[f64; 3]>,
+    second_kg_m2: Vec<f64>,
+}
+
+fn wide(v: Vec3) -> [f64; 3] {
+    [f64::from(v.x), f64::from(v.y), f64::from(v.z)]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn subtree_sums(character: &Character, origins: &[Vec3]) -> SubtreeSums {
     let n = character.joints.len();
     let mut mass = vec![0.0_f64; n];
-    // In f64: the three sums cancel for a small subtree far from the origin.
-    let wide = |v: Vec3| [f64::from(v.x), f64::from(v.y), f64::from(v.z)];
-    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let mut first = vec![[0.0_f64; 3]; n];
     let mut second = vec![0.0_f64; n];
     for i in 0..n {
@@ -56,10 +69,78 @@ pub fn subtree_inertias_kg_m2(character: &Character) -> Vec<f32> {
             second[p] += second[i];
         }
     }
-    (0..n)
+    SubtreeSums {
+        mass_kg: mass,
+        first_kg_m: first,
+        second_kg_m2: second,
+    }
+}
+
+/// Moment of inertia (kg·m²) of each joint's subtree about the joint, at rest: each shape's own
+/// largest principal moment plus its mass at its centre's distance from the joint. One pass
+/// from the leaves up: with M = Σm, S = Σm·c and Q = Σ(I + m·|c|²) over a subtree, the sum
+/// about the joint at p is Q − 2p·S + |p|²M.
+pub fn subtree_inertias_kg_m2(character: &Character) -> Vec<f32> {
+    let origins = rest_origins_m(character);
+    let sums = subtree_sums(character, &origins);
+    (0..character.joints.len())
         .map(|j| {
             let p = wide(origins[j]);
-            (second[j] - 2.0 * dot(p, first[j]) + dot(p, p) * mass[j]).max(0.0) as f32
+            (sums.second_kg_m2[j] - 2.0 * dot(p, sums.first_kg_m[j]) + dot(p, p) * sums.mass_kg[j])
+                .max(0.0) as f32
+        })
+        .collect()
+}
+
+/// The gravitational stiffness (N·m/rad) of the load each leg joint carries in single stance:
+/// m·g·L, with m the mass outside the joint's subtree and L the distance from the joint to that
+/// mass's centre at rest (the stiffness at which an inverted pendulum of that load starts to
+/// tip). Leg joints are those between the root and a foot: a leaf of the tree whose centre of
+/// mass at rest is within [`FOOT_HEIGHT_TOLERANCE_M`] of the lowest leaf's. Other joints get 0.
+pub fn carried_stiffness_nm_per_rad(character: &Character) -> Vec<f32> {
+    let n = character.joints.len();
+    let origins = rest_origins_m(character);
+    let sums = subtree_sums(character, &origins);
+    let mut has_child = vec![false; n];
+    for joint in &character.joints {
+        if let Some(p) = joint.parent {
+            has_child[p] = true;
+        }
+    }
+    // Each leaf's centre-of-mass height at rest (y is up); a massless leaf has none.
+    let leaf_height: Vec<Option<f64>> = (0..n)
+        .map(|i| {
+            let m = sums.mass_kg[i];
+            (!has_child[i] && m > 0.0).then(|| sums.first_kg_m[i][1] / m)
+        })
+        .collect();
+    let Some(lowest) = leaf_height.iter().flatten().copied().reduce(f64::min) else {
+        return vec![0.0; n];
+    };
+    let tolerance = f64::from(FOOT_HEIGHT_TOLERANCE_M);
+    let mut on_leg = vec![false; n];
+    for (leaf, height) in leaf_height.iter().enumerate() {
+        if height.is_some_and(|h| h <= lowest + tolerance) {
+            let mut j = Some(leaf);
+            while let Some(i) = j {
+                on_leg[i] = true;
+                j = character.joints[i].parent;
+            }
+        }
+    }
+    let root = (0..n).find(|&i| character.joints[i].parent.is_none());
+    let (total_mass, total_first) =
+        root.map_or((0.0, [0.0; 3]), |r| (sums.mass_kg[r], sums.first_kg_m[r]));
+    (0..n)
+        .map(|j| {
+            let carried = total_mass - sums.mass_kg[j];
+            if !on_leg[j] || carried <= 0.0 {
+                return 0.0;
+            }
+            let centre = [0, 1, 2].map(|k| (total_first[k] - sums.first_kg_m[j][k]) / carried);
+            let p = wide(origins[j]);
+            let arm = [0, 1, 2].map(|k| centre[k] - p[k]);
+            (carried * f64::from(GRAVITY_M_PER_S2) * dot(arm, arm).sqrt()) as f32
         })
         .collect()
 }
@@ -104,16 +185,21 @@ fn cylinder(mass_kg: f32, radius_m: f32, length_m: f32) -> f32 {
 }
 
 /// Fills the gains, torque limits and spherical limits the file left unset (`effort_nm`: the
-/// file's torque limit per joint, if any).
+/// file's torque limit per joint, if any). Kp = ω²·I with I the subtree inertia, raised on a
+/// leg to the carried load's stiffness ([`carried_stiffness_nm_per_rad`]); Kd = 2ζω·I with the
+/// same I.
 pub fn fill_control(character: &mut Character, effort_nm: &[Option<f32>]) {
     let inertia = subtree_inertias_kg_m2(character);
+    let carried = carried_stiffness_nm_per_rad(character);
     for (j, joint) in character.joints.iter_mut().enumerate() {
         if matches!(joint.kind, JointKind::Free | JointKind::Fixed) {
             continue;
         }
         let omega = PD_OMEGA_RAD_PER_S;
-        joint.kp_nm_per_rad = omega * omega * inertia[j];
-        joint.kd_nm_s_per_rad = 2.0 * PD_DAMPING_RATIO * omega * inertia[j];
+        // The inertia whose ω²·I is the larger of the swing rule and the carried load.
+        let effective = inertia[j].max(carried[j] / (omega * omega));
+        joint.kp_nm_per_rad = omega * omega * effective;
+        joint.kd_nm_s_per_rad = 2.0 * PD_DAMPING_RATIO * omega * effective;
         joint.torque_limit_nm = Some(
             effort_nm
                 .get(j)
@@ -220,6 +306,57 @@ body = { shape = "sphere", radius_m = 0.5, offset_m = [0.0, -1.0, 0.0], mass_kg 
         let inertia = subtree_inertias_kg_m2(&c);
         assert!((inertia[1] - 2.2).abs() < 1e-5, "{inertia:?}");
         assert!((inertia[0] - 8.204).abs() < 1e-5, "{inertia:?}");
+    }
+
+    #[test]
+    fn carried_load_by_hand() {
+        // A 10 kg trunk at the root's origin; a knee 0.5 m below it with a 2 kg shin 0.25 m
+        // further down; an ankle 0.5 m below the knee with a 1 kg foot 0.05 m down; an arm
+        // 0.2 m above the root with 1 kg 0.2 m up. The leaves are the foot (centre at
+        // y = -1.05) and the arm (0.4): the foot is the only foot, so the leg is root, knee,
+        // ankle.
+        // Ankle (y = -1): it carries 13 kg centred at (2·-0.75 + 1·0.4) / 13 = -0.0846 m,
+        // 0.9154 m above it: 13 · 9.81 · 0.9154 = 116.74 N·m/rad.
+        // Knee (y = -0.5): 11 kg centred at 0.4 / 11 = 0.0364 m, 0.5364 m above it:
+        // 11 · 9.81 · 0.5364 = 57.88. The root carries nothing; the arm is not on a leg.
+        let text = r#"name = "t"
+[[joints]]
+name = "root"
+type = "free"
+body = { shape = "sphere", radius_m = 0.05, mass_kg = 10.0 }
+[[joints]]
+name = "knee"
+type = "revolute"
+parent = "root"
+offset_m = [0.0, -0.5, 0.0]
+body = { shape = "sphere", radius_m = 0.05, offset_m = [0.0, -0.25, 0.0], mass_kg = 2.0 }
+[[joints]]
+name = "ankle"
+type = "revolute"
+parent = "knee"
+offset_m = [0.0, -0.5, 0.0]
+body = { shape = "sphere", radius_m = 0.05, offset_m = [0.0, -0.05, 0.0], mass_kg = 1.0 }
+[[joints]]
+name = "arm"
+type = "revolute"
+parent = "root"
+offset_m = [0.0, 0.2, 0.0]
+body = { shape = "sphere", radius_m = 0.05, offset_m = [0.0, 0.2, 0.0], mass_kg = 1.0 }
+"#;
+        let mut c = crate::character_toml::parse(text, "t.toml").unwrap();
+        let k = carried_stiffness_nm_per_rad(&c);
+        let ankle = 13.0 * 9.81 * (1.0 - 1.1 / 13.0);
+        let knee = 11.0 * 9.81 * (0.5 + 0.4 / 11.0);
+        assert!((k[2] - ankle).abs() < 1e-3, "{k:?} against {ankle}");
+        assert!((k[1] - knee).abs() < 1e-3, "{k:?} against {knee}");
+        assert_eq!((k[0], k[3]), (0.0, 0.0), "{k:?}");
+        // The gains: the ankle's subtree inertia (0.001 + 1·0.05² = 0.0035 kg·m², so
+        // ω²·I = 1.4) is below its carried load, which sets Kp; the knee's subtree rule
+        // (0.002 + 2·0.25² + 0.001 + 1·0.55² = 0.4305 kg·m², 172.2) is above its load and stays.
+        fill_control(&mut c, &[None, None, None, None]);
+        assert!((c.joints[2].kp_nm_per_rad - ankle).abs() < 1e-3);
+        assert!((c.joints[2].kd_nm_s_per_rad - ankle / 10.0).abs() < 1e-4);
+        assert!((c.joints[1].kp_nm_per_rad - 400.0 * 0.4305).abs() < 1e-3);
     }
 
     #[test]
