@@ -1,6 +1,6 @@
 //! What an imported character needs and the file does not say, by fixed rules (documented in
-//! docs/CHARACTERS.md, "Defaults"): PD gains from each joint's subtree inertia and, on a leg,
-//! from the body it carries in single stance, torque limits from the gains, spherical limits, pose weights, fall-contact bodies, end effectors and
+//! docs/CHARACTERS.md, "Defaults"): PD gains from each joint's subtree inertia and, on a
+//! leg, from the body it carries in single stance, torque limits from the gains, spherical limits, pose weights, fall-contact bodies, end effectors and
 //! left/right pairs from the names.
 
 use glam::Vec3;
@@ -95,23 +95,24 @@ pub fn subtree_inertias_kg_m2(character: &Character) -> Vec<f32> {
 /// The gravitational stiffness (N·m/rad) of the load each leg joint carries in single stance:
 /// m·g·L, with m the mass outside the joint's subtree and L the distance from the joint to that
 /// mass's centre at rest (the stiffness at which an inverted pendulum of that load starts to
-/// tip). Leg joints are those between the root and a foot: a leaf of the tree whose centre of
-/// mass at rest is within [`FOOT_HEIGHT_TOLERANCE_M`] of the lowest leaf's. Other joints get 0.
+/// tip). Leg joints are those between the root and a foot: a leaf of the tree (a body with
+/// mass and none below it) whose centre of mass at rest is within [`FOOT_HEIGHT_TOLERANCE_M`]
+/// of the lowest leaf's. Other joints get 0.
 pub fn carried_stiffness_nm_per_rad(character: &Character) -> Vec<f32> {
     let n = character.joints.len();
     let origins = rest_origins_m(character);
     let sums = subtree_sums(character, &origins);
-    let mut has_child = vec![false; n];
-    for joint in &character.joints {
-        if let Some(p) = joint.parent {
-            has_child[p] = true;
-        }
-    }
-    // Each leaf's centre-of-mass height at rest (y is up); a massless leaf has none.
+    // A leaf is a body with mass below which there is none (a massless end link below a
+    // foot leaves the foot a leaf); its centre-of-mass height at rest (y is up).
     let leaf_height: Vec<Option<f64>> = (0..n)
         .map(|i| {
-            let m = sums.mass_kg[i];
-            (!has_child[i] && m > 0.0).then(|| sums.first_kg_m[i][1] / m)
+            let own: f64 = character.bodies[i]
+                .shapes
+                .iter()
+                .map(|s| f64::from(s.mass_kg))
+                .sum();
+            let below = sums.mass_kg[i] - own;
+            (own > 0.0 && below <= 1e-9 * own).then(|| sums.first_kg_m[i][1] / sums.mass_kg[i])
         })
         .collect();
     let Some(lowest) = leaf_height.iter().flatten().copied().reduce(f64::min) else {
