@@ -62,7 +62,14 @@ SUITE = [
     ("roll", None, None, 0.80, 15_000_000),
     ("spin", None, None, 0.80, 15_000_000),
     ("dance_a", None, None, 0.80, 15_000_000),
+    ("humanoid_cmu_walk", None, None, 0.80, 10_000_000),
 ]
+# Suite rows that are not DeepMimic's skills on its humanoid: their run name (the folder under
+# runs/ and runs-in-progress/) and the command that trains them.
+SUITE_OWN = {
+    "humanoid_cmu_walk": ("humanoid_cmu_walk",
+                          "`cargo run --release -p trainer -- data/runs/humanoid_cmu_walk.toml`"),
+}
 
 
 def millions(n):
@@ -210,11 +217,14 @@ def main():
           "| shipped: NR (falls) | success | MPJPE global / root-relative (mm) | bar | command |")
     print("|---|---|---|---|---|---|---|---|---|")
     for skill, p_nr, p_samples, bar, cap in SUITE:
-        paper = f"{p_nr:.3f}, {p_samples / 1e6:.0f} M" if p_nr else "(not reported)"
-        cmd = f"`scripts/suite.sh {skill}`"
+        run_name, cmd = SUITE_OWN.get(skill, ("suite_" + skill, f"`scripts/suite.sh {skill}`"))
+        if skill in SUITE_OWN:
+            paper = "(not in DeepMimic)"
+        else:
+            paper = f"{p_nr:.3f}, {p_samples / 1e6:.0f} M" if p_nr else "(not reported)"
         bar_col = f"NR ≥ {bar} within {millions(cap)}"
         if not (suite / skill / "eval.json").is_file():
-            print(f"| {skill} | {paper} | {in_progress('suite_' + skill)} | | | | | {bar_col} | {cmd} |")
+            print(f"| {skill} | {paper} | {in_progress(run_name)} | | | | | {bar_col} | {cmd} |")
             unmet.append(f"{skill}: not shipped")
             continue
         f = Folder(suite / skill, trainer)

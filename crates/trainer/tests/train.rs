@@ -588,9 +588,18 @@ fn every_shipped_study_folder_evaluates() {
     );
 }
 
-/// The suite's skills (docs/STUDY.md, "The suite"; data/runs/suite).
-const SUITE_SKILLS: [&str; 8] = [
-    "backflip", "crawl", "jump", "kick", "punch", "roll", "spin", "dance_a",
+/// The suite's skills (docs/STUDY.md, "The suite"; data/runs/suite), and the CMU humanoid's
+/// walk (docs/CHARACTERS.md).
+const SUITE_SKILLS: [&str; 9] = [
+    "backflip",
+    "crawl",
+    "jump",
+    "kick",
+    "punch",
+    "roll",
+    "spin",
+    "dance_a",
+    "humanoid_cmu_walk",
 ];
 
 /// Evaluates every run folder under `dir` (2 episodes, from another directory as a user of
