@@ -82,7 +82,10 @@ fn subtree_sums(character: &Character, origins: &[Vec3]) -> SubtreeSums {
 /// about the joint at p is Q − 2p·S + |p|²M.
 pub fn subtree_inertias_kg_m2(character: &Character) -> Vec<f32> {
     let origins = rest_origins_m(character);
-    let sums = subtree_sums(character, &origins);
+    subtree_inertias(character, &origins, &subtree_sums(character, &origins))
+}
+
+fn subtree_inertias(character: &Character, origins: &[Vec3], sums: &SubtreeSums) -> Vec<f32> {
     (0..character.joints.len())
         .map(|j| {
             let p = wide(origins[j]);
@@ -99,9 +102,12 @@ pub fn subtree_inertias_kg_m2(character: &Character) -> Vec<f32> {
 /// mass and none below it) whose centre of mass at rest is within [`FOOT_HEIGHT_TOLERANCE_M`]
 /// of the lowest leaf's. Other joints get 0.
 pub fn carried_stiffness_nm_per_rad(character: &Character) -> Vec<f32> {
-    let n = character.joints.len();
     let origins = rest_origins_m(character);
-    let sums = subtree_sums(character, &origins);
+    carried_stiffness(character, &origins, &subtree_sums(character, &origins))
+}
+
+fn carried_stiffness(character: &Character, origins: &[Vec3], sums: &SubtreeSums) -> Vec<f32> {
+    let n = character.joints.len();
     // A leaf is a body with mass below which there is none (a massless end link below a
     // foot leaves the foot a leaf); its centre-of-mass height at rest (y is up).
     let leaf_height: Vec<Option<f64>> = (0..n)
@@ -190,8 +196,11 @@ fn cylinder(mass_kg: f32, radius_m: f32, length_m: f32) -> f32 {
 /// leg to the carried load's stiffness ([`carried_stiffness_nm_per_rad`]); Kd = 2ζω·I with the
 /// same I.
 pub fn fill_control(character: &mut Character, effort_nm: &[Option<f32>]) {
-    let inertia = subtree_inertias_kg_m2(character);
-    let carried = carried_stiffness_nm_per_rad(character);
+    // Both rules read the same rest frames and subtree sums.
+    let origins = rest_origins_m(character);
+    let sums = subtree_sums(character, &origins);
+    let inertia = subtree_inertias(character, &origins, &sums);
+    let carried = carried_stiffness(character, &origins, &sums);
     for (j, joint) in character.joints.iter_mut().enumerate() {
         if matches!(joint.kind, JointKind::Free | JointKind::Fixed) {
             continue;
