@@ -80,19 +80,25 @@ fn slow_hop_plays_at_the_speed_gravity_implies() {
     );
     let repaired = &r.clip;
     let dt = 1.0 / (FPS * SLOW);
+    // Uniform through the flight; the landing frame lands where the parabola meets the
+    // ground, for this hop its own time to within the f32 rounding of the heights.
     assert!(
         repaired.frame_dt_secs()[..60]
             .iter()
-            .all(|d| (d - dt).abs() < 1e-9)
+            .all(|d| (d - dt).abs() < 1e-6),
+        "{:?}",
+        &repaired.frame_dt_secs()[55..64]
     );
     let s = com_and_lowest(&c, repaired);
+    // The repaired clip starts at the take-off (frame 5 of the slow hop).
+    assert_eq!(r.take_off_frame, 5);
     // In the flight the centre of mass falls at g (m/s²).
-    let flight_end = r.take_off_frame + (r.flight_secs / dt).round() as usize;
-    for a in vertical_accels(&s, dt, r.take_off_frame + 2..flight_end - 1) {
+    let flight_end = (r.flight_secs / dt).round() as usize;
+    for a in vertical_accels(&s, dt, 2..flight_end - 1) {
         assert!((a + f64::from(GRAVITY_M_PER_S2)).abs() < 0.05, "{a}");
     }
     // ... and moves forward at 1 m/s × 1.5, on a straight line.
-    for i in r.take_off_frame + 1..flight_end {
+    for i in 1..flight_end {
         let vx = f64::from(s[i + 1].0.x - s[i].0.x) / dt;
         assert!((vx - SLOW).abs() < 1e-3, "frame {i}: {vx}");
     }
@@ -130,13 +136,9 @@ fn jump_hop_repair_is_ballistic_closes_and_matches_the_shipped_file() {
     assert!(closure.is_complete_cycle(), "{closure:?}");
     // In the flight the centre of mass falls at g.
     let s = com_and_lowest(&c, &r.clip);
-    let dt = r.clip.frame_dt_secs()[r.take_off_frame + 1];
+    let dt = r.clip.frame_dt_secs()[1];
     let flight_frames = (r.flight_secs / dt).floor() as usize;
-    let accels = vertical_accels(
-        &s,
-        dt,
-        r.take_off_frame + 2..r.take_off_frame + flight_frames - 1,
-    );
+    let accels = vertical_accels(&s, dt, 2..flight_frames - 1);
     assert!(accels.len() > 80);
     for a in accels {
         assert!((a + f64::from(GRAVITY_M_PER_S2)).abs() < 0.5, "{a}");
@@ -154,6 +156,56 @@ fn jump_hop_repair_is_ballistic_closes_and_matches_the_shipped_file() {
         deepmimic::clip_to_json_string(&r.clip, deepmimic::ClipFormat::Pretty),
         "data/motions/jump_hop_repaired.txt is stale: regenerate it with trainer repair-motion"
     );
+}
+
+#[test]
+fn jump_hop_stance_carries_the_flight_momentum() {
+    let c = common::humanoid();
+    let dir = common::repo_root().join("data/motions");
+    let clip = deepmimic::load_clip(&dir.join("jump_hop.txt"), &c).unwrap();
+    let r = repair_hop(&c, &clip, &HopRepairOptions::default(), "jump_hop").unwrap();
+    let (frames, starts) = (r.clip.frames(), r.clip.frame_start_secs());
+    let n = frames.len();
+    let y = |i: usize| f64::from(frames[i].root_pos_m.y);
+    let landing = starts
+        .iter()
+        .position(|t| (t - r.flight_secs).abs() < 1e-9)
+        .unwrap();
+    // The seams, as the flight frames beside them move: the root lands at v0 (m/s, about
+    // -2.46) and takes off at v1 (about +1.41); the stance lasts T = 0.3 s.
+    let v0 = (y(landing) - y(landing - 1)) / (starts[landing] - starts[landing - 1]);
+    let v1 = (y(1) - y(0)) / (starts[1] - starts[0]);
+    let t = starts[n - 1] - starts[landing];
+    assert!((t - 0.3).abs() < 1e-6, "{t}");
+    assert!(v0 < -2.0 && v1 > 1.0, "{v0} {v1}");
+    // A cubic from (y0, v0) to (y1, v1) over T has the second derivative
+    // (6Δy − 4·v0·T − 2·v1·T)/T² at the landing and (−6Δy + 2·v0·T + 4·v1·T)/T² at the
+    // take-off, linear between: by hand, Δy = 0.890 − 0.773 m gives +30.9 and −5.1 m/s².
+    let dy = y(n - 1) - y(landing);
+    let a0 = (6.0 * dy - 4.0 * v0 * t - 2.0 * v1 * t) / (t * t);
+    let a1 = (-6.0 * dy + 2.0 * v0 * t + 4.0 * v1 * t) / (t * t);
+    assert!(
+        (a0 - 30.9).abs() < 0.5 && (a1 + 5.1).abs() < 0.5,
+        "{a0} {a1}"
+    );
+    // The stance's root follows it: a central second difference is exact on a cubic, so
+    // what is left is f32 rounding of the heights (1e-7 m over steps of 4.8 ms: 0.01 m/s²).
+    let h = starts[landing + 1] - starts[landing];
+    for i in landing + 1..n - 1 {
+        let u = (starts[i] - starts[landing]) / t;
+        let want = a0 * (1.0 - u) + a1 * u;
+        let got = (y(i + 1) - 2.0 * y(i) + y(i - 1)) / (h * h);
+        assert!(
+            (got - want).abs() < 0.1,
+            "frame {i}: {got} m/s², the cubic's {want}"
+        );
+    }
+    // No body goes through the ground while the legs bend (bent by the leg solve, each foot
+    // where the blend put it on the ground).
+    let s = com_and_lowest(&c, &r.clip);
+    for (i, (_, low)) in s.iter().enumerate().skip(landing) {
+        assert!(*low > -1e-4, "frame {i}: lowest point {low}");
+    }
 }
 
 #[test]

@@ -67,7 +67,7 @@ enum Command {
     /// fastest joints.
     InspectMotion(commands::inspect_motion::Args),
     /// Repair a hop clip whose cycle is incomplete: play it at the speed gravity implies, make
-    /// its flight ballistic, land it and blend it back into its first frame (docs/STUDY.md).
+    /// its flight ballistic, land it and carry it through a stance back into its take-off (docs/STUDY.md).
     RepairMotion(commands::repair_motion::Args),
     /// Evaluate a checkpoint with the test protocol: normalized return, episode length,
     /// falls, success rate and MPJPE (deterministic policy, plain-Rust forward); or, with

@@ -16,12 +16,26 @@
 //!    flight's mean speed. The pose about the centre of mass is the clip's. The flight ends
 //!    when the lowest point reaches the ground; if the clip ends first, its last pose falls on
 //!    along the parabola until it lands. Clip frames after the landing are dropped.
-//! 3. **A stance.** From the landing pose the clip blends into its own first frame over
+//! 3. **A stance that carries the flight's momentum.** The repaired cycle starts at the
+//!    take-off; from the landing pose it blends into the take-off frame over
 //!    `transition_secs`: every coordinate follows a cubic Hermite curve from the landing's
-//!    value and velocity to the first frame's (rotations in rotation-vector form), so that
-//!    velocities are continuous at both seams; the root height keeps the lowest point on the
-//!    ground. The last frame is the first frame moved forward, so the clip closes into a
+//!    value and velocity to the take-off's (rotations in rotation-vector form), so that
+//!    velocities are continuous at both seams. The root height too: from the landing's
+//!    downward speed to the take-off's upward one, which dips the root below both ends (by
+//!    about (v_down + v_up)·T/4) at a constant vertical acceleration of about
+//!    (v_down + v_up)/T: the landing is absorbed and the next take-off pushed off over the
+//!    whole stance, not in a frame. Each foot keeps the place and orientation it has in the
+//!    blend with the lowest point on the ground ([`leg_ik`] bends hip, knee and ankle to
+//!    it). The last frame is the take-off frame moved forward, so the clip closes into a
 //!    complete cycle.
+//!
+//! Without the dip (a stance whose root only keeps the lowest point on the ground, resting
+//! vertically at both seams), the study's jump hop lands at 2.0 m/s and its root stops
+//! within one 1/30 s frame, and takes off again from rest to 2.0 m/s within about two:
+//! 5-9 g on one leg, beyond the humanoid's knee and hip torque limits; every policy trained
+//! on that clip falls at the first landing (docs/STUDY.md).
+//!
+//! [`leg_ik`]: crate::mocap::leg_ik
 
 use glam::{Quat, Vec3};
 
@@ -31,6 +45,7 @@ use crate::clip::{LoopMode, MotionClip};
 use crate::error::{Error, Result};
 use crate::kinematics::Kinematics;
 use crate::math::{quat_to_rotvec, rotvec_to_quat};
+use crate::mocap::leg_ik::{Leg, legs, place_foot};
 use crate::pose::{JointCoord, JointRate, Pose, PoseVel};
 
 /// Default duration of the stance blend (s, in the repaired clip's time): about the ground
@@ -63,7 +78,8 @@ impl Default for HopRepairOptions {
 pub struct HopRepair {
     /// The repaired clip (loop `wrap`).
     pub clip: MotionClip,
-    /// The take-off frame of the original clip.
+    /// The take-off frame of the original clip: the repaired clip's first frame (the frames
+    /// before it are dropped; the stance leads into it).
     pub take_off_frame: usize,
     /// The apex frame of the original clip.
     pub apex_frame: usize,
@@ -96,6 +112,7 @@ pub fn repair_hop(
     let n = frames.len();
     let starts = clip.frame_start_secs();
     let (com, lowest) = com_and_lowest(character, frames);
+    let legs = legs(character, source)?;
 
     // Step 1: the flight, its take-off and apex, and the speed gravity implies.
     let Flight {
@@ -108,7 +125,8 @@ pub fn repair_hop(
     let rise_clip_secs = starts[apex] - starts[take_off];
     let gravity_speed = rise_clip_secs / (2.0 * f64::from(rise_m) / g).sqrt();
     let speed = opts.speed.unwrap_or(gravity_speed);
-    let time = |i: usize| starts[i] / speed;
+    // Repaired clip time: 0 at the take-off.
+    let time = |i: usize| (starts[i] - starts[take_off]) / speed;
     let step_secs = clip.duration_secs() / (n - 1) as f64 / speed;
 
     // Step 2: the ballistic flight, in the repaired clip's time τ since take-off.
@@ -121,8 +139,8 @@ pub fn repair_hop(
         let h = com[take_off] + horizontal_m_per_s * tau as f32;
         Vec3::new(h.x, height(tau) as f32, h.z)
     };
-    let mut out: Vec<Pose> = frames[..=take_off].to_vec();
-    let mut times: Vec<f64> = (0..=take_off).map(time).collect();
+    let mut out: Vec<Pose> = vec![frames[take_off].clone()];
+    let mut times: Vec<f64> = vec![0.0];
     let mut landed_at = None;
     for i in take_off + 1..n {
         let tau = time(i) - time(take_off);
@@ -130,10 +148,14 @@ pub fn repair_hop(
         let low = lowest[i] + shift.y;
         let mut pose = frames[i].clone();
         if low <= 0.0 {
-            shift.y -= low;
+            let above_ground_m = f64::from(com[i].y - lowest[i]) - f64::from(com[take_off].y);
+            let tau_land = landing_tau(v_up, above_ground_m, time(i - 1), tau);
+            shift = com_at(tau_land) - com[i];
+            // Exactly on the ground, whatever the rounding.
+            shift.y = -lowest[i];
             pose.root_pos_m += shift;
             out.push(pose);
-            times.push(time(i));
+            times.push(tau_land);
             landed_at = Some(i);
             break;
         }
@@ -144,51 +166,44 @@ pub fn repair_hop(
     let (dropped_frames, fall_after_end_secs) = match landed_at {
         Some(i) => (n - 1 - i, 0.0),
         None => {
-            // The clip ends in the air: its last pose falls on until its lowest point lands,
-            // when the centre of mass is at `landing_com_m` (its height above that point).
+            // The clip ends in the air: its last pose falls on until its lowest point lands
+            // (its centre of mass at most the apex high above it).
             let last = n - 1;
-            let landing_com_m = f64::from(com[last].y - lowest[last]);
-            let apex_m = f64::from(com[take_off].y + rise_m);
-            let tau_end = time(last) - time(take_off);
-            let tau_land = (v_up + (2.0 * g * (apex_m - landing_com_m).max(0.0)).sqrt()) / g;
-            let fall_secs = tau_land - tau_end;
-            if fall_secs > 0.0 {
-                let steps = (fall_secs / step_secs).ceil().max(1.0) as usize;
-                for s in 1..=steps {
-                    let tau = tau_end + fall_secs * s as f64 / steps as f64;
-                    let mut shift = com_at(tau) - com[last];
-                    if s == steps {
-                        // Exactly on the ground, whatever the rounding.
-                        shift.y = -lowest[last];
-                    }
-                    let mut pose = frames[last].clone();
-                    pose.root_pos_m += shift;
-                    out.push(pose);
-                    times.push(time(take_off) + tau);
-                }
-            }
-            (0, fall_secs.max(0.0))
+            let above_m = f64::from(com[last].y - lowest[last] - com[take_off].y)
+                .min(v_up * v_up / (2.0 * g));
+            let tau_end = time(last);
+            let tau_land = landing_tau(v_up, above_m, f64::NEG_INFINITY, f64::INFINITY);
+            let fall = Fall {
+                pose: &frames[last],
+                com_m: com[last],
+                lowest_m: lowest[last],
+                tau_end,
+                tau_land,
+            };
+            (0, fall.fall_on(&com_at, step_secs, &mut out, &mut times))
         }
     };
-    let landing_secs = times[times.len() - 1];
-    let flight_secs = landing_secs - time(take_off);
+    // The take-off is at time 0.
+    let (landing_secs, flight_secs) = (times[times.len() - 1], times[times.len() - 1]);
 
-    // Step 3: the stance, from the landing pose into the first frame moved forward, every
+    // Step 3: the stance, from the landing pose into the take-off frame moved forward, every
     // coordinate on a cubic Hermite curve so that velocities are continuous at both seams.
     let landing = out[out.len() - 1].clone();
-    let mut landing_vel = match landed_at {
-        Some(i) => scaled_vel(&clip.frame_vels()[i], speed),
-        // A rigid fall: only the root moves (its velocity is set below).
-        None => PoseVel::zero(character),
-    };
-    landing_vel.root_lin_m_per_s = Vec3::new(horizontal_m_per_s.x, 0.0, horizontal_m_per_s.z);
-    let mut first_vel = scaled_vel(&clip.frame_vels()[0], speed);
-    first_vel.root_lin_m_per_s.y = 0.0;
+    let (landing_root_vel, take_off_root_vel) = seam_root_vels(&out, &times, horizontal_m_per_s);
+    // After a rigid fall (no frame landed) only the root moves.
+    let mut landing_vel = landed_at.map_or_else(
+        || PoseVel::zero(character),
+        |i| scaled_vel(&clip.frame_vels()[i], speed),
+    );
+    landing_vel.root_lin_m_per_s = landing_root_vel;
+    let mut first_vel = scaled_vel(&clip.frame_vels()[take_off], speed);
+    first_vel.root_lin_m_per_s = take_off_root_vel;
     let stance_poses = stance(
         character,
+        &legs,
         (&landing, &landing_vel),
-        (&frames[0], &first_vel),
-        lowest[0],
+        (&frames[take_off], &first_vel),
+        lowest[take_off],
         opts.transition_secs,
         step_secs,
     );
@@ -246,6 +261,75 @@ impl HopRepairOptions {
             ));
         }
         Ok(())
+    }
+}
+
+/// A clip's last pose, still in the air at `tau_end`, falling on rigidly along the flight's
+/// parabola until it lands at `tau_land` (s since take-off).
+struct Fall<'a> {
+    pose: &'a Pose,
+    com_m: Vec3,
+    lowest_m: f32,
+    tau_end: f64,
+    tau_land: f64,
+}
+
+impl Fall<'_> {
+    /// Appends the fall's frames (in steps of at most `step_secs`, the last exactly on the
+    /// ground) to `out` and their times to `times`; `com_at` is the parabola. Returns the
+    /// fall's duration (s; 0 when the pose is already down).
+    fn fall_on(
+        &self,
+        com_at: &impl Fn(f64) -> Vec3,
+        step_secs: f64,
+        out: &mut Vec<Pose>,
+        times: &mut Vec<f64>,
+    ) -> f64 {
+        let fall_secs = self.tau_land - self.tau_end;
+        if fall_secs <= 0.0 {
+            return 0.0;
+        }
+        let steps = (fall_secs / step_secs).ceil().max(1.0) as usize;
+        for s in 1..=steps {
+            let tau = self.tau_end + fall_secs * s as f64 / steps as f64;
+            let mut shift = com_at(tau) - self.com_m;
+            if s == steps {
+                // Exactly on the ground, whatever the rounding.
+                shift.y = -self.lowest_m;
+            }
+            let mut pose = self.pose.clone();
+            pose.root_pos_m += shift;
+            out.push(pose);
+            times.push(tau);
+        }
+        fall_secs
+    }
+}
+
+/// The flight time τ (s since take-off) at which a pose whose centre of mass is
+/// `above_ground_m` above the take-off height while its lowest point touches the ground lands:
+/// the descending root of the parabola at `v_up`, within `[tau_prev, tau]` (the frames around
+/// the crossing), so that the flight keeps its speed to the ground; `tau` when the parabola
+/// never comes that low.
+fn landing_tau(v_up: f64, above_ground_m: f64, tau_prev: f64, tau: f64) -> f64 {
+    let g = f64::from(GRAVITY_M_PER_S2);
+    let disc = v_up * v_up - 2.0 * g * above_ground_m;
+    if disc >= 0.0 {
+        ((v_up + disc.sqrt()) / g).clamp(tau_prev, tau)
+    } else {
+        tau
+    }
+}
+
+/// The root's velocity (m/s) at both seams of the stance, as the flight frames beside them
+/// move: from the last two frames (the landing) and from the first two (the take-off); `fallback`
+/// for a flight of one frame.
+fn seam_root_vels(out: &[Pose], times: &[f64], fallback: Vec3) -> (Vec3, Vec3) {
+    let root_vel =
+        |a: usize, b: usize| (out[b].root_pos_m - out[a].root_pos_m) / (times[b] - times[a]) as f32;
+    match out.len() {
+        0 | 1 => (fallback, fallback),
+        n => (root_vel(n - 2, n - 1), root_vel(0, 1)),
     }
 }
 
@@ -320,10 +404,12 @@ fn com_and_lowest(character: &Character, frames: &[Pose]) -> (Vec<Vec3>, Vec<f32
 
 /// The stance's poses from the landing into the first frame (moved forward by the stance's
 /// travel), over `transition_secs` in steps of at most `step_secs`, each with its time after
-/// the landing (s): every coordinate on a cubic Hermite curve, the lowest point on the
-/// ground and easing into the first frame's own clearance `first_clearance_m`.
+/// the landing (s): every coordinate on a cubic Hermite curve, the root height too; each foot
+/// of `legs` where the blend puts it with the lowest point on the ground, easing into the
+/// first frame's own clearance `first_clearance_m`.
 fn stance(
     character: &Character,
+    legs: &[Leg],
     (landing, landing_vel): Seam<'_>,
     (first, first_vel): Seam<'_>,
     first_clearance_m: f32,
@@ -344,10 +430,17 @@ fn stance(
                 end.clone()
             } else {
                 let mut pose = hermite_pose(landing, landing_vel, &end, first_vel, t_secs, u);
-                k.compute(character, &pose);
+                // The feet where the blend, its lowest point on the ground, puts them.
+                let mut grounded = pose.clone();
+                k.compute(character, &grounded);
                 let low = k.lowest_y(character, 0..character.num_joints());
                 let w = u * u * (3.0 - 2.0 * u);
-                pose.root_pos_m.y += -low + w * first_clearance_m;
+                grounded.root_pos_m.y += -low + w * first_clearance_m;
+                k.compute(character, &grounded);
+                let feet: Vec<_> = legs.iter().map(|l| k.world_from_joint[l.foot]).collect();
+                for (leg, foot) in legs.iter().zip(&feet) {
+                    place_foot(character, &mut k, &mut pose, *leg, foot);
+                }
                 pose
             };
             (pose, transition_secs * f64::from(u))

@@ -2,7 +2,7 @@
 //! kinematics): BVH reading ([`bvh`]) and writing ([`bvh_write`]), retargeting a BVH take
 //! onto a character ([`retarget`]), closing a cycle cut from a take ([`loop_close`]), clip
 //! inspection ([`inspect`]) and the repair of a hop whose cycle is incomplete
-//! ([`hop_repair`]). The trainer's `import-bvh`, `export`,
+//! ([`hop_repair`], which bends the legs of its stance with [`leg_ik`]). The trainer's `import-bvh`, `export`,
 //! `inspect-motion` and `repair-motion` commands use them; training and the viewer need
 //! only the core.
 
@@ -10,5 +10,6 @@ pub mod bvh;
 pub mod bvh_write;
 pub mod hop_repair;
 pub mod inspect;
+pub mod leg_ik;
 pub mod loop_close;
 pub mod retarget;

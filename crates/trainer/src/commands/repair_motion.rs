@@ -18,7 +18,8 @@ pub struct Args {
     /// and only makes the flight ballistic and adds the landing and stance).
     #[arg(long, value_name = "X")]
     speed: Option<f64>,
-    /// Duration of the stance that blends the landing into the first frame (s, repaired time).
+    /// Duration of the stance that blends the landing into the take-off, the repaired
+    /// cycle's first frame (s, repaired time).
     #[arg(long, value_name = "SECS", default_value_t = DEFAULT_TRANSITION_SECS)]
     transition_secs: f64,
     /// Character file: our TOML format, or a DeepMimic character JSON together with --controller.
@@ -58,7 +59,7 @@ pub fn run(args: &Args) -> Result<()> {
         r.flight_secs, r.fall_after_end_secs, r.dropped_frames
     );
     println!(
-        "  stance        {:.3} s blending the landing into the first frame",
+        "  stance        {:.3} s from the landing into the take-off (the first frame), carrying the flight's momentum: the root dips, the legs bend",
         opts.transition_secs
     );
     let before = airborne::clip_flight(&character, &clip)?;
