@@ -83,8 +83,10 @@ fn repair_motion_closes_the_jump_hop_and_refuses_a_walk() {
     assert!(!stdout.contains("WARNING"), "{stdout}");
     let (ok, stdout, stderr) = trainer(&["inspect-motion", out.to_str().unwrap(), "--frames"]);
     assert!(ok, "{stderr}");
-    // 0.862 s at 30 Hz: 26 samples, each a line with its time.
-    assert!(stdout.contains("  0.833  "), "{stdout}");
+    // 0.812 s at 30 Hz: round(24.35) = 24 samples, each a line with its time, the last at
+    // 23/30 s.
+    assert!(stdout.contains("  0.767  "), "{stdout}");
+    assert!(!stdout.contains("  0.800  "), "{stdout}");
     assert!(stdout.contains("lowest_body"), "{stdout}");
     std::fs::remove_file(&out).unwrap();
     // A clip that never leaves the ground has no flight to repair: an error naming the file.

@@ -151,13 +151,31 @@ fn pose_terminations_are_counted_in_the_metrics() {
 
 #[test]
 fn eval_keeps_the_training_pose_termination_on_request() {
-    // The shipped repaired jump hop trained with pose_termination_m = 1 and falls after a hop
-    // or two, drifting from its clip first: kept in the test, the 1 m limit ends its episodes
-    // sooner (measured on the 32 episodes of seed 12345: 54.4 steps without, 41.0
-    // with, all 32 ended by the limit).
+    // The shipped repaired jump hop trained without a pose limit and falls in a few of its
+    // test episodes, drifting from its clip first: given a 1 m limit in its config.toml (a
+    // copy of the row) and kept in the test, the limit ends its episodes sooner (measured on
+    // the 32 episodes of seed 12345: 530.8 steps without, 477.6 with, 7 of the 7 ends
+    // caused by the limit).
     let row = repo().join("data/study/jump_hop_repaired");
+    let dir = std::env::temp_dir().join(format!("dm-pose-limit-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("checkpoints")).unwrap();
+    let config = std::fs::read_to_string(row.join("config.toml")).unwrap();
+    assert!(config.contains("\npose_termination_m = 0.0\n"), "{config}");
+    std::fs::write(
+        dir.join("config.toml"),
+        config.replace(
+            "\npose_termination_m = 0.0\n",
+            "\npose_termination_m = 1.0\n",
+        ),
+    )
+    .unwrap();
+    std::fs::copy(
+        row.join("checkpoints/latest.safetensors"),
+        dir.join("checkpoints/latest.safetensors"),
+    )
+    .unwrap();
     let eval = |extra: &[&str]| -> serde_json::Value {
-        let mut args = vec!["eval", row.to_str().unwrap(), "--json"];
+        let mut args = vec!["eval", dir.to_str().unwrap(), "--json"];
         args.extend_from_slice(extra);
         let (ok, out, err) = trainer(&args);
         assert!(ok, "{out}\n{err}");
@@ -177,6 +195,7 @@ fn eval_keeps_the_training_pose_termination_on_request() {
         ended > 0 && ended <= kept["falls"].as_u64().unwrap(),
         "{kept}"
     );
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -99,14 +99,24 @@ where
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(drawing)?;
+    // A dense series (one point per iteration) zig-zags: a polyline wider than a pixel is
+    // drawn with mitred joins, whose spikes at its sharp turns reach far outside the panel,
+    // so it is drawn a pixel wide.
+    let width = if p.points.len() <= MAX_MARKED_POINTS {
+        2
+    } else {
+        1
+    };
     chart
         .draw_series(LineSeries::new(
             p.points.iter().copied(),
-            CURVE.stroke_width(2),
+            CURVE.stroke_width(width),
         ))
         .map_err(drawing)?
         .label(p.legend)
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], CURVE.stroke_width(2)));
+        .legend(move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 20, y)], CURVE.stroke_width(width))
+        });
     if p.points.len() <= MAX_MARKED_POINTS {
         chart
             .draw_series(
