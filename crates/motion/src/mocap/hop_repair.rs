@@ -22,18 +22,19 @@
 //!    value and velocity to the take-off's (rotations in rotation-vector form), so that
 //!    velocities are continuous at both seams. The root height too: from the landing's
 //!    downward speed to the take-off's upward one, which dips the root below both ends (by
-//!    about (v_down + v_up)·T/4) at a constant vertical acceleration of about
-//!    (v_down + v_up)/T: the landing is absorbed and the next take-off pushed off over the
-//!    whole stance, not in a frame. Each foot keeps the place and orientation it has in the
+//!    about (v_down + v_up)·T/4) at a vertical acceleration that averages (v_down + v_up)/T
+//!    (linear in time, as a cubic's is: largest at the landing): the landing is absorbed
+//!    and the next take-off pushed off over the whole stance, not in a frame. Each foot keeps the place and orientation it has in the
 //!    blend with the lowest point on the ground ([`leg_ik`] bends hip, knee and ankle to
 //!    it). The last frame is the take-off frame moved forward, so the clip closes into a
 //!    complete cycle.
 //!
 //! Without the dip (a stance whose root only keeps the lowest point on the ground, resting
-//! vertically at both seams), the study's jump hop lands at 2.0 m/s and its root stops
-//! within one 1/30 s frame, and takes off again from rest to 2.0 m/s within about two:
-//! 5-9 g on one leg, beyond the humanoid's knee and hip torque limits; every policy trained
-//! on that clip falls at the first landing (docs/STUDY.md).
+//! vertically at both seams), the study's jump hop lands with its root at -2.46 m/s and
+//! stops it within one of its 210 frames a second (359 m/s²), and launches the next flight
+//! from rest, its centre of mass going from -0.4 to +2.0 m/s in 0.05 s: 5-9 g over a 1/30 s
+//! control step, on one leg, beyond the humanoid's knee and hip torque limits; every policy
+//! trained on that clip falls at its first landing (docs/STUDY.md).
 //!
 //! [`leg_ik`]: crate::mocap::leg_ik
 
