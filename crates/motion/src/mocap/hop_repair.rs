@@ -184,8 +184,8 @@ pub fn repair_hop(
             (0, fall.fall_on(&com_at, step_secs, &mut out, &mut times))
         }
     };
-    // The take-off is at time 0.
-    let (landing_secs, flight_secs) = (times[times.len() - 1], times[times.len() - 1]);
+    // The take-off is at time 0, so the landing's time is the flight's duration.
+    let flight_secs = times[times.len() - 1];
 
     // Step 3: the stance, from the landing pose into the take-off frame moved forward, every
     // coordinate on a cubic Hermite curve so that velocities are continuous at both seams.
@@ -210,7 +210,7 @@ pub fn repair_hop(
     );
     for (pose, after_secs) in stance_poses {
         out.push(pose);
-        times.push(landing_secs + after_secs);
+        times.push(flight_secs + after_secs);
     }
 
     let mut dts: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
