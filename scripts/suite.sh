@@ -10,8 +10,9 @@
 #   Resumable after any stop: a folder with a saved state is resumed (`trainer --resume`),
 #   one stopped before its first save is started over, a finished one is only shipped, and
 #   a skill committed in progress (runs-in-progress/suite_<skill>) is copied to runs/ and
-#   continued there. Each skill trains with the CPU to itself; the suite takes about four
-#   hours on a 2-core machine. `scripts/study.sh --check` checks the shipped skills' bars.
+#   continued there. Each skill trains with the CPU to itself; the suite's 131.5 M samples
+#   take about nine hours on a 2-core machine (about 4,000 samples/s). `scripts/study.sh
+#   --check` checks the shipped skills' bars.
 # Environment: SUITE_RUNS (default runs) is where the run folders go.
 set -euo pipefail
 

@@ -9,17 +9,19 @@ use clap::Parser;
 static ALLOC: fuzz::CountingAlloc = fuzz::CountingAlloc;
 
 /// Fuzzes every reader of deepmimic-rs (character TOML, DeepMimic character and controller
-/// JSON, clip JSON, BVH, joint map TOML, run.toml/config.toml environment sections,
-/// checkpoint safetensors, metrics.jsonl) with seeded mutations of the project's own files.
+/// JSON, URDF and MJCF imports, clip JSON, BVH, joint map TOML, run.toml/config.toml
+/// environment sections, checkpoint safetensors, metrics.jsonl) with seeded mutations of the project's own files.
 /// Each input must end in Ok or an error naming it, in under 1 s, with no allocation above
 /// the cap. Findings are saved under --findings and listed; the exit status is 1 when there
 /// are any. The trainer's full run.toml reader is fuzzed by its own test:
-/// FUZZ_SECS=600 cargo test --release -p trainer --bin trainer fuzz_run_toml -- --nocapture
+/// FUZZ_SECS=600 cargo test --release -p trainer --bin trainer fuzz_run_toml -- --nocapture;
+/// the training state (agent.pt) by ppo's: FUZZ_SECS=600 cargo test --release -p ppo --test
+/// agent_state -- --nocapture
 #[derive(Parser)]
 #[command(version)]
 struct Args {
-    /// Readers to fuzz (default: all). Names: character_toml, deepmimic_character, clip, bvh,
-    /// joint_map, run_config_env, checkpoint, metrics.
+    /// Readers to fuzz (default: all). Names: character_toml, deepmimic_character, urdf, mjcf,
+    /// clip, bvh, joint_map, run_config_env, checkpoint, metrics.
     #[arg(long = "reader", value_name = "NAME")]
     readers: Vec<String>,
     /// Seconds per reader.
