@@ -6,7 +6,8 @@
 //!   character + PD-controller JSON ([`deepmimic`]) into one in-memory [`Character`].
 //! - Reads, validates and writes DeepMimic motion clips, and samples them at any time exactly
 //!   as DeepMimic does ([`MotionClip`]), with filtered reference velocities ([`velocity`]).
-//! - Forward kinematics of poses and velocities ([`Kinematics`]), mirroring ([`mirror`]).
+//! - Forward kinematics of poses and velocities ([`Kinematics`]), a pose's inertia and
+//!   angular momentum ([`inertia`]), mirroring ([`mirror`]).
 //! - Imports characters from MJCF and URDF files ([`import`]).
 //! - Measures a character's time off the ground and its flight ([`airborne`]).
 //! - The offline motion-capture tools, in [`mocap`]: parses and writes BVH, retargets BVH
@@ -19,7 +20,7 @@
 //!
 //! # Layout
 //! The core (`character`, `character_toml`, `deepmimic`, `clip`, `pose`, `velocity`,
-//! `kinematics`, `mirror`, `math`, `airborne`, `error`) never uses [`mocap`]; `character`
+//! `kinematics`, `inertia`, `mirror`, `math`, `airborne`, `error`) never uses [`mocap`]; `character`
 //! does not use `kinematics` (what needs a character's rest pose, such as its feet, is in
 //! `kinematics`).
 //!
@@ -36,11 +37,14 @@ pub mod clip;
 pub mod deepmimic;
 pub mod error;
 pub mod import;
+pub mod inertia;
 pub mod kinematics;
 pub mod math;
 pub mod mirror;
 pub mod mocap;
 pub mod pose;
+#[cfg(test)]
+mod test_support;
 pub mod velocity;
 
 pub use character::{Body, Character, Joint, JointKind, Shape};

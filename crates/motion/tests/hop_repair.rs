@@ -172,7 +172,7 @@ fn jump_hop_stance_carries_the_flight_momentum() {
         .position(|t| (t - r.flight_secs).abs() < 1e-9)
         .unwrap();
     // The seams, as the flight frames beside them move: the root lands at v0 (m/s, about
-    // -2.46) and takes off at v1 (about +1.41); the stance lasts T = 0.3 s.
+    // -2.76) and takes off at v1 (about +1.39); the stance lasts T = 0.3 s.
     let v0 = (y(landing) - y(landing - 1)) / (starts[landing] - starts[landing - 1]);
     let v1 = (y(1) - y(0)) / (starts[1] - starts[0]);
     let t = starts[n - 1] - starts[landing];
@@ -180,12 +180,12 @@ fn jump_hop_stance_carries_the_flight_momentum() {
     assert!(v0 < -2.0 && v1 > 1.0, "{v0} {v1}");
     // A cubic from (y0, v0) to (y1, v1) over T has the second derivative
     // (6Δy − 4·v0·T − 2·v1·T)/T² at the landing and (−6Δy + 2·v0·T + 4·v1·T)/T² at the
-    // take-off, linear between: by hand, Δy = 0.890 − 0.773 m gives +30.9 and −5.1 m/s².
+    // take-off, linear between: by hand, Δy = 0.890 − 0.774 m gives +35.3 and −7.6 m/s².
     let dy = y(n - 1) - y(landing);
     let a0 = (6.0 * dy - 4.0 * v0 * t - 2.0 * v1 * t) / (t * t);
     let a1 = (-6.0 * dy + 2.0 * v0 * t + 4.0 * v1 * t) / (t * t);
     assert!(
-        (a0 - 30.9).abs() < 0.5 && (a1 + 5.1).abs() < 0.5,
+        (a0 - 35.3).abs() < 0.5 && (a1 + 7.6).abs() < 0.5,
         "{a0} {a1}"
     );
     // The stance's root follows it: a central second difference is exact on a cubic, so
@@ -206,6 +206,56 @@ fn jump_hop_stance_carries_the_flight_momentum() {
     for (i, (_, low)) in s.iter().enumerate().skip(landing) {
         assert!(*low > -1e-4, "frame {i}: lowest point {low}");
     }
+}
+
+/// In the air the whole-body angular momentum about the centre of mass stays what it was; the
+/// jump hop from video changes it by up to 15 kg·m²/s within the flight (`trainer
+/// repair-motion` prints it). The repaired clip's flight, read back as the environment reads
+/// it (its frames with its filtered reference velocities), keeps it: measured, within 2.0
+/// kg·m²/s of its mean in every frame from the take-off to 3 frames (14 ms) before the
+/// landing, against the clip's 15.0. What is left is the velocity filter's: it smooths the
+/// clip's fastest joints (frames 7-10), and near the landing it mixes in the stance's
+/// velocities, with the ground pushing (2.2 and 4.1 in the last two frames before it).
+#[test]
+fn jump_hop_flight_keeps_its_angular_momentum() {
+    let c = common::humanoid();
+    let dir = common::repo_root().join("data/motions");
+    let clip = deepmimic::load_clip(&dir.join("jump_hop.txt"), &c).unwrap();
+    let r = repair_hop(&c, &clip, &HopRepairOptions::default(), "jump_hop").unwrap();
+    let spread = |ls: &[glam::Vec3], mean: glam::Vec3| {
+        ls.iter()
+            .map(|l| (*l - mean).length())
+            .fold(0.0f32, f32::max)
+    };
+    let before = spread(&r.clip_momentum, r.flight_momentum);
+    let inertias = motion::inertia::body_inertias_kg_m2(&c);
+    let mut k = Kinematics::new(&c);
+    let starts = r.clip.frame_start_secs();
+    let landing = starts
+        .iter()
+        .position(|t| *t >= r.flight_secs - 1e-9)
+        .unwrap();
+    let after: Vec<glam::Vec3> = (1..landing - 2)
+        .map(|i| {
+            k.compute_with_vel(&c, &r.clip.frames()[i], &r.clip.frame_vels()[i]);
+            motion::inertia::angular_momentum_about_com(&c, &k, &inertias)
+        })
+        .collect();
+    let mean = after.iter().copied().sum::<glam::Vec3>() / after.len() as f32;
+    let after_spread = spread(&after, mean);
+    println!(
+        "momentum over the flight: the clip's within {before:.2} of its mean {:.2}, the repaired one's within {after_spread:.2} of {:.2} kg·m²/s",
+        r.flight_momentum.length(),
+        mean.length()
+    );
+    assert!(before > 10.0, "{before}");
+    assert!(after_spread < 2.5, "{after_spread} against {before}");
+    let off = (mean - r.flight_momentum).length();
+    assert!(
+        off < 0.3,
+        "the flight's mean {mean} against the repair's {}",
+        r.flight_momentum
+    );
 }
 
 #[test]

@@ -83,7 +83,7 @@ fn repair_motion_closes_the_jump_hop_and_refuses_a_walk() {
     assert!(!stdout.contains("WARNING"), "{stdout}");
     let (ok, stdout, stderr) = trainer(&["inspect-motion", out.to_str().unwrap(), "--frames"]);
     assert!(ok, "{stderr}");
-    // 0.812 s at 30 Hz: round(24.35) = 24 samples, each a line with its time, the last at
+    // 0.8135 s at 30 Hz: round(24.41) = 24 samples, each a line with its time, the last at
     // 23/30 s.
     assert!(stdout.contains("  0.767  "), "{stdout}");
     assert!(!stdout.contains("  0.800  "), "{stdout}");

@@ -151,11 +151,11 @@ fn pose_terminations_are_counted_in_the_metrics() {
 
 #[test]
 fn eval_keeps_the_training_pose_termination_on_request() {
-    // The shipped repaired jump hop trained without a pose limit and falls in a few of its
-    // test episodes, drifting from its clip first: given a 1 m limit in its config.toml (a
+    // The shipped repaired jump hop trained without a pose limit and falls in none of its
+    // test episodes. Given a 0.5 m limit in its config.toml (a
     // copy of the row) and kept in the test, the limit ends its episodes sooner (measured on
-    // the 32 episodes of seed 12345: 530.8 steps without, 477.6 with, 7 of the 7 ends
-    // caused by the limit).
+    // the 32 episodes of seed 12345: 600.0 steps without, 304.6 with, 30 of the 30 ends
+    // caused by the limit; a 1 m limit ends none of them).
     let row = repo().join("data/study/jump_hop_repaired");
     let dir = std::env::temp_dir().join(format!("dm-pose-limit-{}", std::process::id()));
     std::fs::create_dir_all(dir.join("checkpoints")).unwrap();
@@ -165,7 +165,7 @@ fn eval_keeps_the_training_pose_termination_on_request() {
         dir.join("config.toml"),
         config.replace(
             "\npose_termination_m = 0.0\n",
-            "\npose_termination_m = 1.0\n",
+            "\npose_termination_m = 0.5\n",
         ),
     )
     .unwrap();
@@ -189,7 +189,7 @@ fn eval_keeps_the_training_pose_termination_on_request() {
     );
     assert_eq!(test["pose_termination_m"], 0.0);
     assert_eq!(test["pose_terminations"], 0);
-    assert_eq!(kept["pose_termination_m"], 1.0);
+    assert_eq!(kept["pose_termination_m"], 0.5);
     let ended = kept["pose_terminations"].as_u64().unwrap();
     assert!(
         ended > 0 && ended <= kept["falls"].as_u64().unwrap(),

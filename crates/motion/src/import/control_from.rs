@@ -56,13 +56,7 @@ pub fn take_control_from(character: &mut Character, from: &Character, source: &s
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::character_toml;
-
-    fn humanoid() -> Character {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../data/characters/humanoid3d.toml");
-        character_toml::load(&path).unwrap()
-    }
+    use crate::test_support::humanoid;
 
     #[test]
     fn the_same_character_takes_back_its_own_control() {

@@ -286,15 +286,7 @@ mod tests {
     use crate::kinematics::Kinematics;
     use crate::mocap::bvh::Bvh;
     use crate::pose::JointCoord;
-
-    fn humanoid() -> Character {
-        let text = std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../data/characters/humanoid3d.toml"
-        ))
-        .unwrap();
-        crate::character_toml::parse(&text, "humanoid3d.toml").unwrap()
-    }
+    use crate::test_support::humanoid;
 
     #[test]
     fn euler_angles_compose_back_and_unwrap() {

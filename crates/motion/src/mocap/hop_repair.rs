@@ -10,12 +10,17 @@
 //!    clip plays `speed = T / √(2Δh/g)` times too slowly, and every frame duration is divided
 //!    by it (the reference-velocity filter's cutoff is multiplied by it, so the velocities are
 //!    those of the original, time-scaled).
-//! 2. **A ballistic flight.** From the take-off on, each frame's root is moved so that the
-//!    centre of mass follows a parabola under g: vertically through the take-off height with
-//!    the speed that reaches the clip's apex height, horizontally on a straight line at the
-//!    flight's mean speed. The pose about the centre of mass is the clip's. The flight ends
-//!    when the lowest point reaches the ground; if the clip ends first, its last pose falls on
-//!    along the parabola until it lands. Clip frames after the landing are dropped.
+//! 2. **A flight that keeps its angular momentum, on a ballistic path.** In the air the
+//!    whole-body angular momentum about the centre of mass cannot change; the clip's does
+//!    (the study's jump hop rolls its root sideways and back while its limbs swing). From the
+//!    take-off on, each frame's root is turned so that every frame has the clip's mean
+//!    momentum over its airborne frames, its joint angles kept ([`conserve_flight_momentum`]).
+//!    Then each frame's root is moved so that the centre of mass follows a parabola under g:
+//!    vertically through the take-off height with the speed that reaches the clip's apex
+//!    height, horizontally on a straight line at the flight's mean speed. The pose about the
+//!    centre of mass is the clip's. The flight ends when the lowest point reaches the ground;
+//!    if the clip ends first, its last pose falls on along the parabola until it lands. Clip
+//!    frames after the landing are dropped.
 //! 3. **A stance that carries the flight's momentum.** The repaired cycle starts at the
 //!    take-off; from the landing pose it blends into the take-off frame over
 //!    `transition_secs`: every coordinate follows a cubic Hermite curve from the landing's
@@ -24,19 +29,21 @@
 //!    downward speed to the take-off's upward one, which dips the root below both ends (by
 //!    about (v_down + v_up)·T/4) at a vertical acceleration that averages (v_down + v_up)/T
 //!    (linear in time, as a cubic's is: largest at the landing): the landing is absorbed
-//!    and the next take-off pushed off over the whole stance, not in a frame. Each foot keeps the place and orientation it has in the
-//!    blend with the lowest point on the ground ([`leg_ik`] bends hip, knee and ankle to
-//!    it). The last frame is the take-off frame moved forward, so the clip closes into a
-//!    complete cycle.
+//!    and the next take-off pushed off over the whole stance, not in a frame. Each foot
+//!    keeps the place and orientation it has in the blend with the lowest point on the
+//!    ground ([`leg_ik`] bends hip, knee and ankle to it). The last frame is the take-off
+//!    frame moved forward, so the clip closes into a complete cycle.
 //!
 //! Without the dip (a stance whose root only keeps the lowest point on the ground, resting
-//! vertically at both seams), the study's jump hop lands with its root at -2.46 m/s and
-//! stops it within one of its 210 frames a second (359 m/s²), and launches the next flight
+//! vertically at both seams; the flight's root not yet turned by step 2, so landing at
+//! -2.46 m/s), the study's jump hop stops its landing within one of its 210 frames a
+//! second (359 m/s²), and launches the next flight
 //! from rest, its centre of mass going from -0.4 to +2.0 m/s in 0.05 s: 5-9 g over a 1/30 s
 //! control step, on one leg, beyond the humanoid's knee and hip torque limits; every policy
 //! trained on that clip falls at its first landing (docs/STUDY.md).
 //!
 //! [`leg_ik`]: crate::mocap::leg_ik
+//! [`conserve_flight_momentum`]: crate::mocap::flight_momentum::conserve_flight_momentum
 
 use glam::{Quat, Vec3};
 
@@ -46,6 +53,7 @@ use crate::clip::{LoopMode, MotionClip};
 use crate::error::{Error, Result};
 use crate::kinematics::Kinematics;
 use crate::math::{quat_to_rotvec, rotvec_to_quat};
+use crate::mocap::flight_momentum::{FlightMomentum, conserve_flight_momentum};
 use crate::mocap::leg_ik::{Leg, legs, place_foot};
 use crate::pose::{JointCoord, JointRate, Pose, PoseVel};
 
@@ -98,6 +106,14 @@ pub struct HopRepair {
     pub fall_after_end_secs: f64,
     /// Frames of the original clip after the landing, dropped.
     pub dropped_frames: usize,
+    /// The angular momentum (kg·m²/s, about the centre of mass, world axes) the repaired
+    /// flight keeps in every frame: the clip's mean over its airborne frames (step 2a).
+    pub flight_momentum: Vec3,
+    /// The clip's own momentum in each of its airborne frames from the take-off on, before
+    /// step 2a.
+    pub clip_momentum: Vec<Vec3>,
+    /// How far step 2a turned the root at the landing frame (degrees).
+    pub landing_turn_deg: f32,
 }
 
 /// Repairs `clip` (see the module documentation). `source` names the clip in errors.
@@ -129,6 +145,12 @@ pub fn repair_hop(
     // Repaired clip time: 0 at the take-off.
     let time = |i: usize| (starts[i] - starts[take_off]) / speed;
     let step_secs = clip.duration_secs() / (n - 1) as f64 / speed;
+
+    // Step 2a: a flight that keeps its angular momentum; the centres of mass and lowest
+    // points follow the turned roots.
+    let turned = turn_flight(character, clip, take_off..run_end + 1, speed, &time);
+    let frames = &turned.frames;
+    let (com, lowest) = com_and_lowest(character, frames);
 
     // Step 2: the ballistic flight, in the repaired clip's time τ since take-off.
     let v_up = (2.0 * g * f64::from(rise_m)).sqrt();
@@ -192,13 +214,11 @@ pub fn repair_hop(
     let landing = out[out.len() - 1].clone();
     let (landing_root_vel, take_off_root_vel) = seam_root_vels(&out, &times, horizontal_m_per_s);
     // After a rigid fall (no frame landed) only the root moves.
-    let mut landing_vel = landed_at.map_or_else(
-        || PoseVel::zero(character),
-        |i| scaled_vel(&clip.frame_vels()[i], speed),
-    );
+    let mut landing_vel = landed_at.map_or_else(|| PoseVel::zero(character), |i| turned.vel(i));
     landing_vel.root_lin_m_per_s = landing_root_vel;
-    let mut first_vel = scaled_vel(&clip.frame_vels()[take_off], speed);
+    let mut first_vel = turned.vel(take_off);
     first_vel.root_lin_m_per_s = take_off_root_vel;
+    let landing_turn_deg = turned.turn_deg(landed_at.unwrap_or(n - 1));
     let stance_poses = stance(
         character,
         &legs,
@@ -235,6 +255,9 @@ pub fn repair_hop(
         flight_secs,
         fall_after_end_secs,
         dropped_frames,
+        flight_momentum: turned.spin.l0,
+        clip_momentum: turned.spin.before[..run_end + 1 - take_off].to_vec(),
+        landing_turn_deg,
     })
 }
 
@@ -304,6 +327,75 @@ impl Fall<'_> {
             times.push(tau);
         }
         fall_secs
+    }
+}
+
+/// The clip from its take-off on, with its roots turned so that the flight keeps its angular
+/// momentum (step 2a).
+struct TurnedFlight {
+    /// Every frame of the clip; those from the take-off on turned.
+    frames: Vec<Pose>,
+    /// The time-scaled velocities of the frames from the take-off on (the clip's own).
+    vels: Vec<PoseVel>,
+    /// The momentum kept, and the turned roots' rates.
+    spin: FlightMomentum,
+    /// The clip's own root rotations, every frame.
+    clip_root_rots: Vec<Quat>,
+    /// The take-off frame.
+    take_off: usize,
+}
+
+impl TurnedFlight {
+    /// The turned velocity of clip frame `i` (at or after the take-off).
+    fn vel(&self, i: usize) -> PoseVel {
+        PoseVel {
+            root_ang_rad_per_s: self.spin.root_ang_rad_per_s[i - self.take_off],
+            ..self.vels[i - self.take_off].clone()
+        }
+    }
+
+    /// How far clip frame `i`'s root was turned (degrees).
+    fn turn_deg(&self, i: usize) -> f32 {
+        self.frames[i]
+            .root_rot
+            .angle_between(self.clip_root_rots[i])
+            .to_degrees()
+    }
+}
+
+/// Step 2a: from the take-off on (`airborne.start`), every frame's root turned so that the
+/// momentum about the centre of mass is the clip's mean over its airborne frames `airborne`,
+/// joint angles kept; the clip plays `speed` times faster, and `time` maps a clip frame to
+/// the repaired clip's time.
+fn turn_flight(
+    character: &Character,
+    clip: &MotionClip,
+    airborne: std::ops::Range<usize>,
+    speed: f64,
+    time: &dyn Fn(usize) -> f64,
+) -> TurnedFlight {
+    let take_off = airborne.start;
+    let n = clip.frames().len();
+    let mut frames: Vec<Pose> = clip.frames().to_vec();
+    let vels: Vec<PoseVel> = clip.frame_vels()[take_off..]
+        .iter()
+        .map(|v| scaled_vel(v, speed))
+        .collect();
+    let flight_times: Vec<f64> = (take_off..n).map(time).collect();
+    let clip_root_rots: Vec<Quat> = frames.iter().map(|p| p.root_rot).collect();
+    let spin = conserve_flight_momentum(
+        character,
+        &mut frames[take_off..],
+        &vels,
+        &flight_times,
+        0..airborne.end - take_off,
+    );
+    TurnedFlight {
+        frames,
+        vels,
+        spin,
+        clip_root_rots,
+        take_off,
     }
 }
 

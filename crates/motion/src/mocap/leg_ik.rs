@@ -137,15 +137,7 @@ mod tests {
     use glam::{Quat, Vec3};
 
     use super::*;
-    use crate::character_toml;
-
-    fn humanoid() -> Character {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../data/characters/humanoid3d.toml"
-        );
-        character_toml::load(std::path::Path::new(path)).unwrap()
-    }
+    use crate::test_support::humanoid;
 
     /// Targets made by forward kinematics of a bent leg are reached from the straight rest
     /// leg: the knee comes back to the bent angle (the distance fixes it; the limits pick its

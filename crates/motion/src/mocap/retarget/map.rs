@@ -307,15 +307,7 @@ impl JointMap {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn humanoid() -> Character {
-        let text = std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../data/characters/humanoid3d.toml"
-        ))
-        .unwrap();
-        crate::character_toml::parse(&text, "humanoid3d.toml").unwrap()
-    }
+    use crate::test_support::humanoid;
 
     /// A Mixamo-style hierarchy (names only matter here; one frame of zeros).
     fn mixamo() -> Bvh {
