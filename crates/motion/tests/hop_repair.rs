@@ -6,6 +6,7 @@
 mod common;
 
 use motion::airborne::{GRAVITY_M_PER_S2, clip_flight_track, standing_root_height_m};
+use motion::mocap::flight_momentum::momentum_spread;
 use motion::mocap::hop_repair::{HopRepairOptions, repair_hop};
 use motion::mocap::inspect::loop_closure;
 use motion::{Character, Kinematics, LoopMode, MotionClip, Pose, deepmimic};
@@ -242,7 +243,7 @@ fn jump_hop_flight_keeps_its_angular_momentum() {
         })
         .collect();
     let mean = after.iter().copied().sum::<glam::Vec3>() / after.len() as f32;
-    let after_spread = spread(&after, mean);
+    let after_spread = momentum_spread(&after, mean);
     println!(
         "momentum over the flight: the clip's within {before:.2} of its mean {:.2}, the repaired one's within {after_spread:.2} of {:.2} kg·m²/s",
         r.flight_momentum.length(),

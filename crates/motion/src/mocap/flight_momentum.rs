@@ -91,6 +91,15 @@ pub fn conserve_flight_momentum(
     }
 }
 
+/// How far the momenta `momenta` stray from `mean` at most (kg·m²/s): the spread that a
+/// flight which keeps its momentum brings to about zero.
+pub fn momentum_spread(momenta: &[Vec3], mean: Vec3) -> f32 {
+    momenta
+        .iter()
+        .map(|l| (*l - mean).length())
+        .fold(0.0f32, f32::max)
+}
+
 /// `q` turned at the world angular velocity `w` for `dt` seconds.
 #[expect(
     clippy::disallowed_methods,
@@ -169,11 +178,7 @@ mod tests {
         let (mut poses, vels, times) = swinging(&c, 3.0, 60, 1.0 / 120.0);
         let n = poses.len();
         let out = conserve_flight_momentum(&c, &mut poses, &vels, &times, 0..n);
-        let spread = out
-            .before
-            .iter()
-            .map(|l| (*l - out.l0).length())
-            .fold(0.0f32, f32::max);
+        let spread = momentum_spread(&out.before, out.l0);
         assert!(
             spread > 0.05 * out.l0.length(),
             "the clip's momentum varies"

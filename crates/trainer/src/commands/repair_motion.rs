@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
+use motion::mocap::flight_momentum::momentum_spread;
 use motion::mocap::hop_repair::{DEFAULT_TRANSITION_SECS, HopRepairOptions, repair_hop};
 use motion::{airborne, deepmimic};
 
@@ -58,11 +59,7 @@ pub fn run(args: &Args) -> Result<()> {
         "  flight        {:.3} s from take-off to landing ({:.3} s of it falling on after the clip's end; {} clip frames after the landing dropped)",
         r.flight_secs, r.fall_after_end_secs, r.dropped_frames
     );
-    let spread = r
-        .clip_momentum
-        .iter()
-        .map(|l| (*l - r.flight_momentum).length())
-        .fold(0.0f32, f32::max);
+    let spread = momentum_spread(&r.clip_momentum, r.flight_momentum);
     println!(
         "  momentum      the flight keeps {:.2} kg·m²/s about its centre of mass (the clip's mean; the clip's own is up to {:.2} from it): the root turned {:.1}° by the landing",
         r.flight_momentum.length(),
