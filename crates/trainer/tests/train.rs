@@ -621,6 +621,37 @@ const SUITE_SKILLS: [&str; 9] = [
     "humanoid_cmu_walk",
 ];
 
+/// The clip of the row file that trains `row` (data/runs/ROW.toml, or data/runs/suite/ROW.toml
+/// for a suite skill), resolved against the row file's folder as the trainer resolves it.
+fn row_file_motion(row: &str) -> std::path::PathBuf {
+    let file = [
+        format!("data/runs/{row}.toml"),
+        format!("data/runs/suite/{row}.toml"),
+    ]
+    .into_iter()
+    .map(|f| repo().join(f))
+    .find(|f| f.exists())
+    .unwrap_or_else(|| panic!("no row file for {row} in data/runs or data/runs/suite"));
+    let config: toml::Value = toml::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let motion = config["motion"]["file"].as_str().unwrap();
+    normalized(&file.parent().unwrap().join(motion))
+}
+
+/// `path` with its `.` and `..` components folded away (the files need not exist).
+fn normalized(path: &std::path::Path) -> std::path::PathBuf {
+    let mut out = std::path::PathBuf::new();
+    for part in path.components() {
+        match part {
+            std::path::Component::ParentDir => {
+                out.pop();
+            }
+            std::path::Component::CurDir => {}
+            other => out.push(other),
+        }
+    }
+    out
+}
+
 /// Evaluates every run folder under `dir` (2 episodes, from another directory as a user of
 /// a fresh checkout would) and returns their names, each of which must be in `names`.
 fn shipped_folders_evaluate(dir: &str, names: &[&str]) -> Vec<String> {
@@ -637,13 +668,33 @@ fn shipped_folders_evaluate(dir: &str, names: &[&str]) -> Vec<String> {
         );
         // Its clip must be there (the DeepMimic clips come from scripts/setup-data.sh).
         let text = std::fs::read_to_string(path.join("config.toml")).unwrap();
-        // The run's name: the row's, a seed of it (`scripts/study.sh` trains ROW_sN) or the
-        // suite's skill (suite_SKILL).
+        // The run's name: the row's, a seed of it (`scripts/study.sh` trains ROW_sN; an arm
+        // trained under --set train.name is ROW_TAG_sN) or the suite's skill (suite_SKILL).
+        let config: toml::Value = toml::from_str(&text).unwrap();
+        let name = config["train"]["name"].as_str().unwrap();
         assert!(
-            text.contains(&format!("name = \"{row}\""))
-                || text.contains(&format!("name = \"{row}_s"))
-                || text.contains(&format!("name = \"suite_{row}\"")),
-            "{row}: {text}"
+            name == row
+                || name == format!("suite_{row}")
+                || name
+                    .strip_prefix(&format!("{row}_"))
+                    .is_some_and(|rest| rest.starts_with('s') || rest.contains("_s")),
+            "{dir}/{row}: run name {name:?}"
+        );
+        // ...and not a run of a longer row whose name starts with this one (run_heavy_left_hip
+        // for run).
+        for other in STUDY_ROWS.iter().chain(&SUITE_SKILLS) {
+            assert!(
+                other.len() <= row.len() || !name.starts_with(&format!("{other}_")),
+                "{dir}/{row}: run name {name:?} is a run of {other}"
+            );
+        }
+        // A name prefix alone cannot tell jump_hop from jump_hop_repaired: the folder's clip
+        // must be its row file's.
+        let shipped_motion = config["motion"]["file"].as_str().unwrap();
+        assert_eq!(
+            normalized(&repo().join(shipped_motion)),
+            row_file_motion(&row),
+            "{dir}/{row}: its clip is not data/runs' {row} row file's"
         );
         let (ok, out, err) = trainer_in(
             &std::env::temp_dir(),
