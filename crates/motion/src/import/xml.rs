@@ -6,6 +6,15 @@ use roxmltree::Node;
 
 use crate::error::{Error, Result};
 
+/// The longest name (`name`, `class` and `childclass` attributes) the readers accept, in
+/// bytes. Readers build default names and messages from their elements' names (a body's
+/// unnamed joints are named after it), so an unbounded name makes their memory grow with
+/// the name's length times the count of elements under it.
+pub const MAX_NAME_BYTES: usize = 1024;
+
+/// The attributes that hold names, which [`MAX_NAME_BYTES`] bounds.
+const NAME_ATTRIBUTES: [&str; 3] = ["name", "class", "childclass"];
+
 /// One parsed XML file: its name for errors and its tree.
 pub struct Source<'a> {
     /// File name as the user gave it (for errors).
@@ -37,11 +46,31 @@ impl<'a> Source<'a> {
             .filter(|&(_, b)| b == b'\n')
             .map(|(i, _)| i + 1)
             .collect();
-        Ok(Self {
+        let src = Self {
             name: name.to_owned(),
             doc,
             line_starts,
-        })
+        };
+        src.check_name_lengths()?;
+        Ok(src)
+    }
+
+    /// Refuses any name longer than [`MAX_NAME_BYTES`], at its element's line.
+    fn check_name_lengths(&self) -> Result<()> {
+        for node in self.doc.descendants().filter(Node::is_element) {
+            for attr in NAME_ATTRIBUTES {
+                if let Some(value) = node.attribute(attr)
+                    && value.len() > MAX_NAME_BYTES
+                {
+                    return Err(self.attr_error(
+                        node,
+                        attr,
+                        format!("is {} bytes long (at most {MAX_NAME_BYTES})", value.len()),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The 1-based line where `node` starts (a binary search: every element of a large file
@@ -190,6 +219,26 @@ mod tests {
             err.to_string().starts_with("m.xml:3: malformed XML"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn a_name_over_the_limit_is_refused_at_its_line() {
+        // A name of exactly the limit is read; one byte more is refused, naming the line,
+        // the attribute and both lengths.
+        let at_limit = "a".repeat(MAX_NAME_BYTES);
+        let text = format!("<mujoco>\n<body name=\"{at_limit}\"/>\n</mujoco>");
+        assert!(Source::parse("m.xml", &text).is_ok());
+        let over = format!("{at_limit}b");
+        let text = format!("<robot>\n<link/>\n<link name=\"{over}\"/>\n</robot>");
+        let Err(err) = Source::parse("r.urdf", &text) else {
+            panic!("a {}-byte name was accepted", over.len());
+        };
+        assert_eq!(
+            err.to_string(),
+            "r.urdf:3: <link>: attribute 'name': is 1025 bytes long (at most 1024)"
+        );
+        let text = format!("<mujoco><default class=\"{over}\"/></mujoco>");
+        assert!(Source::parse("m.xml", &text).is_err());
     }
 
     #[test]

@@ -472,6 +472,17 @@ impl<'s, 'i> Reader<'s, 'i> {
                         }
                         self.root_free = true;
                     }
+                    // Refused at the joint that breaks the rule, so that a body with many
+                    // joints is not read to its end first.
+                    let joints = &self.links[index].joints;
+                    if !joints.is_empty()
+                        && (joint.kind == LinkJointKind::Free
+                            || joints.iter().any(|j| j.kind == LinkJointKind::Free))
+                    {
+                        return Err(
+                            self.error(child, "a free joint with other joints in the same body")
+                        );
+                    }
                     self.links[index].joints.push(joint);
                 }
                 "geom" => {
@@ -487,9 +498,6 @@ impl<'s, 'i> Reader<'s, 'i> {
             }
         }
         let link = &mut self.links[index];
-        if link.joints.iter().any(|j| j.kind == LinkJointKind::Free) && link.joints.len() > 1 {
-            return Err(self.error(el, "a free joint with other joints in the same body"));
-        }
         link.joints.retain(|j| j.kind != LinkJointKind::Free);
         link.inertial = match self.inertia_from {
             InertiaFrom::Geoms => None,
@@ -932,6 +940,23 @@ mod tests {
             err,
             "m.xml:3: <include>: './a.xml' is included twice (MuJoCo includes a file once)"
         );
+    }
+
+    #[test]
+    fn a_free_joint_beside_another_joint_is_refused_at_the_second() {
+        // Either order: the error names the line of the joint that breaks the rule, so the
+        // reader stops there instead of reading the rest of the body.
+        for (first, second) in [("<freejoint/>", "<joint/>"), ("<joint/>", "<freejoint/>")] {
+            let text = format!(
+                "<mujoco><worldbody>\n<body name=\"a\">\n{first}\n{second}\n{second}\n<geom size=\"0.1\"/></body></worldbody></mujoco>"
+            );
+            let err = read(text).unwrap_err().to_string();
+            let tag = second.trim_matches(['<', '/', '>']);
+            assert_eq!(
+                err,
+                format!("m.xml:4: <{tag}>: a free joint with other joints in the same body")
+            );
+        }
     }
 
     #[test]
