@@ -1,9 +1,13 @@
 //! `fuzz`: the long mode of the reader fuzzer (docs/RELIABILITY.md).
 
+use std::io::IsTerminal as _;
 use std::path::PathBuf;
 
 use anyhow::{Context as _, Result};
 use clap::Parser;
+
+/// How often a run whose stderr is not a terminal logs its count of inputs (s).
+const LOG_EVERY_SECS: f64 = 300.0;
 
 #[global_allocator]
 static ALLOC: fuzz::CountingAlloc = fuzz::CountingAlloc;
@@ -106,9 +110,22 @@ fn main() -> Result<()> {
     {
         let bar = indicatif::ProgressBar::new_spinner();
         bar.set_message(format!("{}: {} ({} seeds)", t.name, t.what, t.seeds.len()));
+        // The spinner shows only on a terminal; a long run logged to a file gets a line
+        // every LOG_EVERY_SECS instead, so that its log tells how far it got.
+        let logged = !std::io::stderr().is_terminal();
+        let start = std::time::Instant::now();
+        let last_line = std::cell::Cell::new(start);
         let report = fuzz::fuzz(t, budget, args.seed, Some(&args.findings), &|n| {
             bar.set_position(n);
             bar.tick();
+            if logged && last_line.get().elapsed().as_secs_f64() >= LOG_EVERY_SECS {
+                last_line.set(std::time::Instant::now());
+                eprintln!(
+                    "fuzz: {}: {n} inputs after {:.0} s",
+                    t.name,
+                    start.elapsed().as_secs_f64()
+                );
+            }
         });
         bar.finish_and_clear();
         eprintln!(
