@@ -482,6 +482,27 @@ fn plot_draws_the_median_over_seeds_of_a_shipped_row() {
     let count = |c: [u8; 3]| img.pixels().filter(|p| p.0 == c).count();
     assert!(count([200, 40, 40]) > 200, "no median drawn");
     assert!(count([40, 90, 200]) > 200, "no bar drawn");
+    // One run with a bar (a suite skill's single seed) is drawn as the seeds' figure, bar
+    // included: 1100 px wide, where the one-run figure without a bar has other panels.
+    let one = dir.join("one");
+    write(&one, 1, [0.3, 0.7]);
+    let (ok, stdout, stderr) = trainer(&[
+        "plot",
+        one.to_str().unwrap(),
+        "--bar",
+        "0.5",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(
+        stdout.contains("1 seed, median test NR 0.700 at 2.00 M samples"),
+        "{stdout}"
+    );
+    let img = image::open(&png).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (1100, 620));
+    let count = |c: [u8; 3]| img.pixels().filter(|p| p.0 == c).count();
+    assert!(count([40, 90, 200]) > 200, "no bar drawn for one run");
     // A bar outside [0, 1] is refused.
     let (ok, _, stderr) = trainer(&["plot", row.to_str().unwrap(), "--bar", "1.5"]);
     assert!(!ok && stderr.contains("between 0 and 1"), "{stderr}");

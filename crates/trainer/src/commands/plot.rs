@@ -25,7 +25,9 @@ pub struct Args {
     /// Output PNG file.
     #[arg(long, default_value = "curve.png")]
     pub out: PathBuf,
-    /// Seeds' curve: a dashed line at this normalized return (the row's bar).
+    /// A dashed line at this normalized return (the row's bar). With it, a single run is
+    /// drawn as the seeds' figure (NR against samples, one seed); without it, as the
+    /// four-panel figure of one run (NR and episode length against samples and wall-clock).
     #[arg(long, value_name = "NR")]
     pub bar: Option<f64>,
 }
@@ -278,7 +280,8 @@ pub fn run(args: &Args) -> Result<()> {
         );
     }
     match runs.as_slice() {
-        [(one, _)] => run_one(one, &args.out),
+        // One run with a bar: the seeds' figure, which draws the bar, with a single seed.
+        [(one, _)] if args.bar.is_none() => run_one(one, &args.out),
         _ => run_seeds(&runs, &args.runs[0], args.bar, &args.out),
     }
 }
@@ -303,10 +306,13 @@ fn run_seeds(runs: &[(PathBuf, bool)], named: &Path, bar: Option<f64>, out: &Pat
     let (px, band) = seeds::render(&folder_name(named), &curves, bar)?;
     write_png(&px, seeds::WIDTH_PX, seeds::HEIGHT_PX, out)?;
     let last = band.last().map_or(0.0, |p| p.median);
+    let seeds = match curves.len() {
+        1 => "1 seed".to_string(),
+        n => format!("{n} seeds"),
+    };
     println!(
-        "plot: {} ({} seeds, median test NR {last:.3} at {:.2} M samples)",
+        "plot: {} ({seeds}, median test NR {last:.3} at {:.2} M samples)",
         out.display(),
-        curves.len(),
         band.last().map_or(0.0, |p| p.x)
     );
     Ok(())

@@ -50,7 +50,10 @@ pub fn render(
     {
         let root = BitMapBackend::with_buffer(&mut px, (WIDTH_PX, HEIGHT_PX)).into_drawing_area();
         root.fill(&WHITE).map_err(drawing)?;
-        let title = format!("learning curve: {name}, {} seeds", seeds.len());
+        let title = match seeds.len() {
+            1 => format!("learning curve: {name}, 1 seed"),
+            n => format!("learning curve: {name}, {n} seeds"),
+        };
         let mut chart = ChartBuilder::on(&root)
             .caption(title, (FONT, 26))
             .margin(16)
