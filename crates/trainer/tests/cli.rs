@@ -8,7 +8,7 @@ mod common;
 
 use common::{repo, trainer};
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn shared(test: &str) -> Option<PathBuf> {
     test_data::shared_data(test)
@@ -460,19 +460,20 @@ fn plot_draws_the_median_over_seeds_of_a_shipped_row() {
     write(&row.join("seeds/1"), 1, [0.2, 0.6]);
     write(&row.join("seeds/3"), 3, [0.0, 0.9]);
     let png = dir.join("curve.png");
-    let (ok, stdout, stderr) = trainer(&[
-        "plot",
-        row.to_str().unwrap(),
-        "--bar",
-        "0.5",
-        "--out",
-        png.to_str().unwrap(),
-    ]);
-    assert!(ok, "{stderr}");
-    assert!(
-        stdout.contains("3 seeds, median test NR 0.800 at 2.00 M samples"),
-        "{stdout}"
-    );
+    // `trainer plot RUN --bar 0.5` into curve.png; its stdout must name `said`.
+    let plot = |run: &Path, said: &str| {
+        let (ok, stdout, stderr) = trainer(&[
+            "plot",
+            run.to_str().unwrap(),
+            "--bar",
+            "0.5",
+            "--out",
+            png.to_str().unwrap(),
+        ]);
+        assert!(ok, "{stderr}");
+        assert!(stdout.contains(said), "{stdout}");
+    };
+    plot(&row, "3 seeds, median test NR 0.800 at 2.00 M samples");
     // 1100 × 620, 8-bit RGB (colour type 2), not interlaced: the IHDR fields.
     let bytes = std::fs::read(&png).unwrap();
     assert_eq!(&bytes[16..24], &[0, 0, 4, 76, 0, 0, 2, 108]);
@@ -486,19 +487,7 @@ fn plot_draws_the_median_over_seeds_of_a_shipped_row() {
     // included: 1100 px wide, where the one-run figure without a bar has other panels.
     let one = dir.join("one");
     write(&one, 1, [0.3, 0.7]);
-    let (ok, stdout, stderr) = trainer(&[
-        "plot",
-        one.to_str().unwrap(),
-        "--bar",
-        "0.5",
-        "--out",
-        png.to_str().unwrap(),
-    ]);
-    assert!(ok, "{stderr}");
-    assert!(
-        stdout.contains("1 seed, median test NR 0.700 at 2.00 M samples"),
-        "{stdout}"
-    );
+    plot(&one, "1 seed, median test NR 0.700 at 2.00 M samples");
     let img = image::open(&png).unwrap().to_rgb8();
     assert_eq!(img.dimensions(), (1100, 620));
     let count = |c: [u8; 3]| img.pixels().filter(|p| p.0 == c).count();
