@@ -473,11 +473,13 @@ impl<'s, 'i> Reader<'s, 'i> {
                         self.root_free = true;
                     }
                     // Refused at the joint that breaks the rule, so that a body with many
-                    // joints is not read to its end first.
+                    // joints is not read to its end first. A free joint can only be the
+                    // first (any later one is refused here), so one look at the first
+                    // keeps this constant-time per joint.
                     let joints = &self.links[index].joints;
                     if !joints.is_empty()
                         && (joint.kind == LinkJointKind::Free
-                            || joints.iter().any(|j| j.kind == LinkJointKind::Free))
+                            || joints[0].kind == LinkJointKind::Free)
                     {
                         return Err(
                             self.error(child, "a free joint with other joints in the same body")
