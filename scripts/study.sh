@@ -119,24 +119,7 @@ train_seed() {
 # stopped by a signal saves and exits 0, and a row is shipped only from seeds trained to the
 # end.
 reached_budget() {
-  local dir=$1
-  PYTHONPATH=scripts python3 - "$dir" <<'EOF' || exit 1
-import sys, tomllib
-from metrics_jsonl import read_rows
-run = sys.argv[1]
-train = tomllib.load(open(run + "/config.toml", "rb"))["train"]
-budget, minutes = train["max_samples"], train.get("max_minutes", 0)
-rows = read_rows(run + "/metrics.jsonl")
-last, before = rows[-1], rows[-2] if len(rows) > 1 else rows[-1]
-step = last["samples"] - before["samples"]
-by_samples = step > 0 and last["samples"] + step > budget
-# A wall-clock budget (run_paper's) ends within one iteration of its minutes.
-by_minutes = minutes > 0 and last["wall_secs"] + (last["wall_secs"] - before["wall_secs"]) >= 60 * minutes
-if budget > 0 and not (by_samples or by_minutes):
-    print(f"study: {run} stopped at {rows[-1]['samples']:,} of {budget:,} samples; "
-          "run the same command again to continue it", file=sys.stderr)
-    sys.exit(1)
-EOF
+  PYTHONPATH=scripts python3 scripts/reached_budget.py "$1" study || exit 1
 }
 
 # Evaluates every seed of a row, ships the median one (by NR) to data/study/<row> and the

@@ -10,7 +10,8 @@
 #   Resumable after any stop: a folder with a saved state is resumed (`trainer --resume`),
 #   one stopped before its first save is started over, a finished one is only shipped, and
 #   a skill committed in progress (runs-in-progress/suite_<skill>) is copied to runs/ and
-#   continued there. Each skill trains with the CPU to itself; the suite's 131.5 M samples
+#   continued there; a skill whose trainer was stopped by a signal short of its budget stops
+#   the script before it is shipped. Each skill trains with the CPU to itself; the suite's 131.5 M samples
 #   take about nine hours on a 2-core machine (about 4,000 samples/s). `scripts/study.sh
 #   --check` checks the shipped skills' bars.
 # Environment: SUITE_RUNS (default runs) is where the run folders go.
@@ -58,6 +59,8 @@ main() {
       rm -rf "$dir"
       "$trainer" "data/runs/suite/$skill.toml" --set "train.runs_dir=\"$runs\""
     fi
+    # A trainer stopped by a signal saves and exits 0: ship only a skill trained to the end.
+    PYTHONPATH=scripts python3 scripts/reached_budget.py "$dir" suite || exit 1
     TRAINER=$trainer scripts/study-ship.sh "$dir" "data/suite/$skill"
   done
   echo "== suite: the suite table (docs/STUDY.md) from data/suite:"
