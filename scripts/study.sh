@@ -119,7 +119,7 @@ train_seed() {
 # stopped by a signal saves and exits 0, and a row is shipped only from seeds trained to the
 # end.
 reached_budget() {
-  PYTHONPATH=scripts python3 scripts/reached_budget.py "$1" study || exit 1
+  python3 scripts/reached_budget.py "$1" study || exit 1
 }
 
 # Evaluates every seed of a row, ships the median one (by NR) to data/study/<row> and the

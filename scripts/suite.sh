@@ -60,7 +60,7 @@ main() {
       "$trainer" "data/runs/suite/$skill.toml" --set "train.runs_dir=\"$runs\""
     fi
     # A trainer stopped by a signal saves and exits 0: ship only a skill trained to the end.
-    PYTHONPATH=scripts python3 scripts/reached_budget.py "$dir" suite || exit 1
+    python3 scripts/reached_budget.py "$dir" suite || exit 1
     TRAINER=$trainer scripts/study-ship.sh "$dir" "data/suite/$skill"
   done
   echo "== suite: the suite table (docs/STUDY.md) from data/suite:"

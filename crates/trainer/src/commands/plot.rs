@@ -280,7 +280,8 @@ pub fn run(args: &Args) -> Result<()> {
         );
     }
     match runs.as_slice() {
-        // One run with a bar: the seeds' figure, which draws the bar, with a single seed.
+        // One run without a bar: its four panels. With a bar, or several runs: the seeds'
+        // figure, which draws the bar (for one run, with a single seed).
         [(one, _)] if args.bar.is_none() => run_one(one, &args.out),
         _ => run_seeds(&runs, &args.runs[0], args.bar, &args.out),
     }
