@@ -85,6 +85,52 @@ pub fn test_model(model: &EnvModel, secs: f64) -> sim::Result<Arc<EnvModel>> {
 /// A batched deterministic policy: `(observations, rows, physical actions out)`.
 pub type ActFn<'a> = dyn FnMut(&[f32], usize, &mut [f32]) + 'a;
 
+/// How a test episode ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EpisodeEnd {
+    /// It lasted the test's length.
+    TimeLimit,
+    /// A clip that does not loop was played to its end (and held).
+    ClipEnd,
+    /// A fall-contact body touched the ground (or the root left the ground's bounds).
+    Fall,
+    /// The pose limit ended it (only with `trainer eval --pose-termination`).
+    PoseLimit,
+    /// The simulation became invalid (non-finite state or exploded velocities).
+    Invalid,
+}
+
+impl EpisodeEnd {
+    /// Its name as the JSON report spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::TimeLimit => "time_limit",
+            Self::ClipEnd => "clip_end",
+            Self::Fall => "fall",
+            Self::PoseLimit => "pose_limit",
+            Self::Invalid => "invalid",
+        }
+    }
+}
+
+/// One test episode: where in the clip it started, how long it lasted and how it ended.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EpisodeRecord {
+    /// The episode's index in the test (its start comes from the stream
+    /// `env_seed(seed, index)`).
+    pub index: usize,
+    /// The clip time it started at, as a fraction of the clip's duration.
+    pub start_phase: f64,
+    /// Control steps it lasted.
+    pub steps: usize,
+    /// Its undiscounted return over the control steps it could last (the test's for a
+    /// looping clip): its share of the report's normalised return.
+    pub normalized_return: f64,
+    /// How it ended.
+    pub end: EpisodeEnd,
+}
+
 /// Runs `episodes` deterministic episodes; `act(obs, rows, actions)` writes physical actions
 /// for `rows` observations. Episodes run side by side in rayon's global pool. An
 /// environment that cannot be built, or a clip the character cannot play, is an error: every
@@ -98,6 +144,17 @@ pub fn evaluate(
     evaluate_part(None, model, 0..episodes, seed, act)?.report(model)
 }
 
+/// [`evaluate`], with every episode's record, in the order of their indices.
+pub fn evaluate_episodes(
+    model: &Arc<EnvModel>,
+    episodes: usize,
+    seed: u64,
+    act: &mut ActFn<'_>,
+) -> Result<(EvalReport, Vec<EpisodeRecord>)> {
+    let (sums, records) = run_part(None, model, 0..episodes, seed, act)?;
+    Ok((sums.report(model)?, records))
+}
+
 /// The episodes `range` of a test of `seed` (episode `i` starts from the stream
 /// `env_seed(seed, i)` whichever part runs it), as sums that add up over parts: several
 /// ranks each run a part, sum them ([`EvalSums::to_vec`]) and report the whole test. The
@@ -109,9 +166,21 @@ pub fn evaluate_part(
     seed: u64,
     act: &mut ActFn<'_>,
 ) -> Result<EvalSums> {
+    Ok(run_part(pool, model, range, seed, act)?.0)
+}
+
+/// [`evaluate_part`], with the episodes' records.
+fn run_part(
+    pool: Option<&rayon::ThreadPool>,
+    model: &Arc<EnvModel>,
+    range: std::ops::Range<usize>,
+    seed: u64,
+    act: &mut ActFn<'_>,
+) -> Result<(EvalSums, Vec<EpisodeRecord>)> {
     use rayon::prelude::*;
     let (d, a) = (model.obs_dim(), model.act_dim());
     let episodes = range.len();
+    let first = range.start;
     let mut envs = range
         .map(|i| {
             ImitationEnv::new(model.clone(), sim::vec_env::env_seed(seed, i))
@@ -128,10 +197,16 @@ pub fn evaluate_part(
     let steps_max = (model.episode.time_limit_secs * model.sim.control_hz)
         .round()
         .max(1.0);
-    let possible_steps: f64 = envs
+    let possible: Vec<f64> = envs
         .iter()
         .map(|e| e.possible_steps().map_or(steps_max, |k| k as f64))
-        .sum();
+        .collect();
+    let duration_secs = model.clip.duration_secs();
+    let start_phase: Vec<f64> = envs
+        .iter()
+        .map(|e| e.reference().time_secs() / duration_secs)
+        .collect();
+    let mut end = vec![EpisodeEnd::TimeLimit; n];
     let mut actions = vec![0.0f32; n * a];
     let mut active = vec![true; n];
     let mut ret = vec![0.0f64; n];
@@ -169,13 +244,29 @@ pub fn evaluate_part(
                 fell[i] = matches!(info.done, Done::Fail | Done::Invalid);
                 invalid[i] = info.done == Done::Invalid;
                 pose_ended[i] = info.pose_terminated;
+                end[i] = match info.done {
+                    Done::Invalid => EpisodeEnd::Invalid,
+                    Done::Fail if info.pose_terminated => EpisodeEnd::PoseLimit,
+                    Done::Fail => EpisodeEnd::Fall,
+                    Done::Success => EpisodeEnd::ClipEnd,
+                    Done::TimeLimit | Done::Running => EpisodeEnd::TimeLimit,
+                };
             }
         }
     }
     let standing_m = motion::airborne::standing_root_height_m(c);
     let flight = tally.flight_counts();
     let count = |v: &[bool]| v.iter().filter(|x| **x).count() as f64;
-    Ok(EvalSums {
+    let records = (0..n)
+        .map(|i| EpisodeRecord {
+            index: first + i,
+            start_phase: start_phase[i],
+            steps: len[i],
+            normalized_return: ret[i] / possible[i].max(1.0),
+            end: end[i],
+        })
+        .collect();
+    let sums = EvalSums {
         episodes: episodes as f64,
         ret: ret.iter().sum(),
         len: len.iter().sum::<usize>() as f64,
@@ -196,8 +287,9 @@ pub fn evaluate_part(
         flight_samples: flight.samples as f64,
         flight_airborne: flight.airborne as f64,
         flight_spans: flight.flight as f64,
-        possible_steps,
-    })
+        possible_steps: possible.iter().sum(),
+    };
+    Ok((sums, records))
 }
 
 /// A test's sums over its episodes and steps: what adds up when parts of a test run on
@@ -478,6 +570,40 @@ mod tests {
         assert!(sums.len <= 4.0 * 31.0, "{}", sums.len);
         assert_eq!(report.normalized_return, sums.ret / sums.len);
         assert!(report.normalized_return > 0.9, "{report:?}");
+    }
+
+    #[test]
+    fn the_episode_records_add_up_to_the_report() {
+        // Standing through a 2 s test of a looping clip: each record lasts the test's 60
+        // steps to its time limit, starts where its reference started, and the report's
+        // normalised return is the records' mean (every episode could last 60 steps).
+        let (model, action) = still(LoopMode::Wrap, 2.0);
+        let a = action.len();
+        let mut act = |_: &[f32], rows: usize, out: &mut [f32]| {
+            for r in 0..rows {
+                out[r * a..(r + 1) * a].copy_from_slice(&action);
+            }
+        };
+        let (report, records) = evaluate_episodes(&model, 4, 7, &mut act).unwrap();
+        let (_, alone) = run(&model, &action);
+        assert_eq!(report, alone, "the records change nothing in the report");
+        assert_eq!(records.len(), 4);
+        for (i, r) in records.iter().enumerate() {
+            assert_eq!((r.index, r.steps, r.end), (i, 60, EpisodeEnd::TimeLimit));
+            assert!((0.0..1.0).contains(&r.start_phase), "{r:?}");
+            // The start comes from the stream env_seed(7, i), drawn as ImitationEnv::reset
+            // draws it.
+            let mut env = ImitationEnv::new(model.clone(), sim::vec_env::env_seed(7, i)).unwrap();
+            let mut obs = vec![0.0; model.obs_dim()];
+            env.reset(&mut obs);
+            let phase = env.reference().time_secs() / model.clip.duration_secs();
+            assert_eq!(r.start_phase, phase);
+        }
+        let mean = records.iter().map(|r| r.normalized_return).sum::<f64>() / 4.0;
+        assert!(
+            (mean - report.normalized_return).abs() < 1e-12,
+            "{mean} {report:?}"
+        );
     }
 
     #[test]

@@ -429,6 +429,62 @@ fn the_push_test_finds_a_force_in_each_direction() {
 }
 
 #[test]
+fn per_episode_lists_the_jump_hop_starts_that_cannot_stand() {
+    // The jump hop clip's last two frames snap its root back 0.73 m, and the filtered
+    // reference velocity of a start in its last 4.2% (phase 0.958 on) throws the character
+    // backwards at 0.6-11.4 m/s: the shipped policy falls from every such start within 1 s
+    // (docs/RESULTS.md, "Starts the jump hop clip cannot give", measured with `trainer
+    // export --start-phase`). The test's seed 12345 starts one of its 32 episodes there.
+    let run = repo().join("data/study/jump_hop");
+    let (ok, stdout, stderr) = trainer(&["eval", run.to_str().unwrap(), "--per-episode", "--json"]);
+    assert!(ok, "{stderr}");
+    let report: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let episodes = report["per_episode"].as_array().unwrap();
+    assert_eq!(episodes.len(), 32);
+    let field = |e: &serde_json::Value, k: &str| e[k].as_f64().unwrap();
+    let late: Vec<&serde_json::Value> = episodes
+        .iter()
+        .filter(|e| field(e, "start_phase") >= 0.958)
+        .collect();
+    assert!(!late.is_empty(), "{episodes:?}");
+    for e in &late {
+        assert_eq!(e["end"], "fall", "{e}");
+        assert!(field(e, "steps") <= 30.0, "{e}");
+    }
+    let falls = episodes.iter().filter(|e| e["end"] == "fall").count();
+    assert_eq!(Some(falls as u64), report["falls"].as_u64());
+    let mean = episodes
+        .iter()
+        .map(|e| field(e, "normalized_return"))
+        .sum::<f64>()
+        / 32.0;
+    let nr = report["normalized_return"].as_f64().unwrap();
+    assert!((mean - nr).abs() < 1e-9, "{mean} against {nr}");
+    // The text form lists them too: a header and one line per episode, the same episodes.
+    let (ok, stdout, stderr) = trainer(&[
+        "eval",
+        run.to_str().unwrap(),
+        "--per-episode",
+        "--episodes",
+        "3",
+    ]);
+    assert!(ok, "{stderr}");
+    let table: Vec<&str> = stdout
+        .lines()
+        .skip_while(|l| !l.starts_with("episode  start phase"))
+        .skip(1)
+        .collect();
+    assert_eq!(table.len(), 3, "{stdout}");
+    for (line, e) in table.iter().zip(episodes) {
+        let phase: f64 = line.split_whitespace().nth(1).unwrap().parse().unwrap();
+        assert!(
+            (phase - field(e, "start_phase")).abs() < 1e-4,
+            "{line} against {e}"
+        );
+    }
+}
+
+#[test]
 fn plot_draws_the_median_over_seeds_of_a_shipped_row() {
     // A shipped row as scripts/study-ship.sh lays it out: the median seed at the top, the
     // others in seeds/N/. Seed 1 tests 0.2 then 0.6, seed 2 0.4 then 0.8, seed 3 0.0 then

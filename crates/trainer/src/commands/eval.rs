@@ -29,6 +29,11 @@ pub struct Args {
     /// pose_terminations says how many of them the limit caused.
     #[arg(long, conflicts_with = "push_test")]
     pub pose_termination: bool,
+    /// Also list every episode: its start in the clip (as a fraction of the clip's
+    /// duration), its length, its normalised return and how it ended (time_limit,
+    /// clip_end, fall, pose_limit, invalid); with --json, as the report's `per_episode`.
+    #[arg(long, conflicts_with = "push_test")]
+    pub per_episode: bool,
     /// Instead of the test protocol, find the largest push the policy survives in each
     /// direction (forward, backward, left, right; DeepMimic's protocol: 0.2 s on the
     /// pelvis), by bisection over several push phases; a table, or JSON with --json.
@@ -106,9 +111,14 @@ pub fn run(args: &Args) -> Result<()> {
     let ck_path = run.checkpoint().to_owned();
     let mut act = |obs: &[f32], rows: usize, out: &mut [f32]| run.act_rows(obs, rows, out);
     let episodes = args.episodes.unwrap_or(test.episodes);
-    let report = evaluate::evaluate(&Arc::clone(&model), episodes, args.seed, &mut act)?;
+    let (report, records) =
+        evaluate::evaluate_episodes(&Arc::clone(&model), episodes, args.seed, &mut act)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        let mut value = serde_json::to_value(&report)?;
+        if let (true, Some(object)) = (args.per_episode, value.as_object_mut()) {
+            object.insert("per_episode".into(), serde_json::to_value(&records)?);
+        }
+        println!("{}", serde_json::to_string_pretty(&value)?);
     } else {
         println!("checkpoint         {}", ck_path.display());
         println!("episodes           {}", report.episodes);
@@ -169,6 +179,24 @@ pub fn run(args: &Args) -> Result<()> {
             "COM lateral offset {:+.4} m mean, {:.4} m RMS  (from the reference's; + = right)",
             report.com_lateral_offset_m, report.com_lateral_rms_m
         );
+        if args.per_episode {
+            print_episodes(&records);
+        }
     }
     Ok(())
+}
+
+/// The `--per-episode` table, in the order of the episodes' indices.
+fn print_episodes(records: &[evaluate::EpisodeRecord]) {
+    println!("episode  start phase  steps  normalized return  end");
+    for r in records {
+        println!(
+            "{:>7}  {:>11.4}  {:>5}  {:>17.4}  {}",
+            r.index,
+            r.start_phase,
+            r.steps,
+            r.normalized_return,
+            r.end.name()
+        );
+    }
 }
