@@ -113,12 +113,20 @@ pub fn run(args: &Args) -> Result<()> {
     let episodes = args.episodes.unwrap_or(test.episodes);
     let (report, records) =
         evaluate::evaluate_episodes(&Arc::clone(&model), episodes, args.seed, &mut act)?;
-    if args.json {
-        let mut value = serde_json::to_value(&report)?;
-        if let (true, Some(object)) = (args.per_episode, value.as_object_mut()) {
-            object.insert("per_episode".into(), serde_json::to_value(&records)?);
+    if args.json && args.per_episode {
+        #[derive(serde::Serialize)]
+        struct WithEpisodes<'a> {
+            #[serde(flatten)]
+            report: &'a evaluate::EvalReport,
+            per_episode: &'a [evaluate::EpisodeRecord],
         }
-        println!("{}", serde_json::to_string_pretty(&value)?);
+        let out = WithEpisodes {
+            report: &report,
+            per_episode: &records,
+        };
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         println!("checkpoint         {}", ck_path.display());
         println!("episodes           {}", report.episodes);
