@@ -20,12 +20,13 @@ def main() -> int:
     rows = read_rows(run + "/metrics.jsonl")
     last, before = rows[-1], rows[-2] if len(rows) > 1 else rows[-1]
     step = last["samples"] - before["samples"]
-    by_samples = step > 0 and last["samples"] + step > budget
+    by_samples = budget > 0 and step > 0 and last["samples"] + step > budget
     # A wall-clock budget (run_paper's) ends within one iteration of its minutes.
     by_minutes = minutes > 0 and last["wall_secs"] + (last["wall_secs"] - before["wall_secs"]) >= 60 * minutes
-    if budget > 0 and not (by_samples or by_minutes):
-        print(f"{who}: {run} stopped at {last['samples']:,} of {budget:,} samples; "
-              "run the same command again to continue it", file=sys.stderr)
+    if (budget > 0 or minutes > 0) and not (by_samples or by_minutes):
+        of = f"{budget:,} samples" if budget > 0 else f"{minutes} minutes"
+        print(f"{who}: {run} stopped at {last['samples']:,} samples ({last['wall_secs'] / 60:.1f} min) "
+              f"of {of}; run the same command again to continue it", file=sys.stderr)
         return 1
     return 0
 
