@@ -85,9 +85,8 @@ pub fn test_model(model: &EnvModel, secs: f64) -> sim::Result<Arc<EnvModel>> {
 /// A batched deterministic policy: `(observations, rows, physical actions out)`.
 pub type ActFn<'a> = dyn FnMut(&[f32], usize, &mut [f32]) + 'a;
 
-/// How a test episode ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
+/// How a test episode ended (serialised as its [`EpisodeEnd::name`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum EpisodeEnd {
     /// It lasted the test's length.
     TimeLimit,
@@ -111,6 +110,15 @@ impl EpisodeEnd {
             Self::PoseLimit => "pose_limit",
             Self::Invalid => "invalid",
         }
+    }
+}
+
+impl Serialize for EpisodeEnd {
+    fn serialize<S: serde::Serializer>(
+        &self,
+        serializer: S,
+    ) -> std::result::Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.name())
     }
 }
 
